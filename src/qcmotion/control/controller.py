@@ -1,0 +1,308 @@
+"""The qualitative controller: switch parameter sets at section crossings so that the state
+lies in the basin of the gait the goal wants (the report's "phase-plane colouring", §4.2,
+§3.2.6; chapter 5 step 3).
+
+It never tracks a trajectory and never computes a force. At every crossing it reads only
+the :class:`~qcmotion.core.course.CourseState` (section state ``z`` and current
+parameters) and does this:
+
+1. *Environment.* For each environment name of the repertoire (``slope``) the current
+   value is matched to the nearest value on the repertoire's grid; the candidates are the
+   sets of that environment.
+2. *Target.* The goal (:class:`Goal`) scores every stable attractor of the candidates by
+   its features; the set whose attractor scores best is the target.
+3. *Direct switch.* If the target's basin holds the state (``rep.label``), switch to it.
+4. *Via intermediate sets.* Otherwise only sets whose basin holds the state may be chosen.
+   On the tipping graph (edge ``a -> b`` weighted ``-log tipping[a, b, j]``, the
+   probability that a state of ``a``'s gait basin ends at ``b``'s gait ``j``; ``j`` is 0
+   for an intermediate set and the goal's gait for the target) the controller picks the
+   holding set with the shortest path to the target (ties: keep the current set, then the
+   better goal score). If no holding set reaches the target it picks the holding set whose
+   own gait scores best; if no set holds the state it keeps the parameters.
+
+A path ``s -> b -> target`` is executed one switch at a time, and each switch is checked
+by the basin labels again at its crossing, so the controller never switches to a set whose
+basin does not hold the state when another set's does.
+
+Example:
+    >>> Goal.parse("speed=0.35")
+    Goal(kind='speed', value=0.35)
+    >>> Goal.parse("slowest").cost({"speed": 0.3, "max_multiplier": 0.6})
+    0.3
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from qcmotion.core.system import InputError
+
+__all__ = ["Goal", "QualitativeController", "GOALS", "Decision", "tipping_distances"]
+
+#: The goal words ``Goal.parse`` accepts (``speed=V`` takes a value in m/s).
+GOALS = ("speed=V", "survive", "slowest", "stop")
+
+#: Tipping probabilities below this are no edge of the tipping graph.
+P_MIN = 1e-3
+
+#: An attractor slower than this (m/s) is the body standing (goal ``stop``).
+REST_SPEED = 1e-3
+
+
+def _feature(features: Mapping[str, float], name: str) -> float:
+    v = features.get(name)
+    return float(v) if v is not None and math.isfinite(float(v)) else math.inf
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A target on attractor features; lower :meth:`cost` serves it better.
+
+    Arguments:
+        kind: ``speed`` (the gait whose speed is nearest ``value``), ``survive`` (the most
+            stable gait: smallest max |Floquet multiplier|), ``slowest`` (smallest speed) or
+            ``stop`` (a standing attractor, speed below :data:`REST_SPEED`).
+        value: the speed in m/s for ``speed``, else None.
+    """
+
+    kind: str
+    value: float | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> Goal:
+        """``"speed=0.35"``, ``"survive"``, ``"slowest"`` or ``"stop"``.
+
+        Raises:
+            InputError: any other text, or a speed that is not a finite number > 0.
+
+        Example:
+            >>> Goal.parse(" survive ")
+            Goal(kind='survive', value=None)
+        """
+        t = str(text).strip().lower()
+        if t in ("survive", "slowest", "stop"):
+            return cls(t)
+        if t.startswith("speed="):
+            try:
+                v = float(t[6:])
+            except ValueError:
+                v = math.nan
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(f"--goal '{text}': speed must be a number > 0 (m/s)")
+            return cls("speed", v)
+        raise InputError(f"--goal '{text}' unknown; allowed: {', '.join(GOALS)}")
+
+    def cost(self, features: Mapping[str, float]) -> float:
+        """How badly a gait with these features serves the goal (inf: not at all)."""
+        speed = _feature(features, "speed")
+        if self.kind == "speed":
+            return abs(speed - float(self.value)) / float(self.value)
+        if self.kind == "slowest":
+            return speed
+        if self.kind == "stop":
+            return speed if speed < REST_SPEED else math.inf
+        return _feature(features, "max_multiplier")  # survive
+
+    def __str__(self) -> str:
+        return f"speed={self.value:g}" if self.kind == "speed" else self.kind
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One crossing's choice: ``step``, the set chosen, why (``keep``, ``direct``,
+    ``path``, ``holding``, ``none``) and the tipping-path length to the target."""
+
+    step: int
+    set: int
+    reason: str
+    distance: float
+
+
+def tipping_distances(tipping: np.ndarray, sets: Sequence[int], target: int,
+                      target_col: int) -> dict[int, float]:
+    """Shortest-path length (sum of ``-log p``) from every set of ``sets`` to ``target``
+    on the tipping graph restricted to ``sets`` (Dijkstra on the reversed graph).
+
+    Arguments:
+        tipping: the repertoire's ``(n_sets, n_sets, k + 1)`` tipping array.
+        sets: the nodes (sets of one environment).
+        target: the target set.
+        target_col: the target gait's column (its attractor index).
+
+    Returns:
+        ``set -> distance`` (inf where no path; 0 for the target).
+
+    Example:
+        >>> T = np.zeros((3, 3, 2)); T[..., 1] = 1
+        >>> T[0, 1] = [0.9, 0.1]; T[1, 2] = [0.9, 0.1]; T[0, 2] = [0.1, 0.9]
+        >>> d = tipping_distances(T, [0, 1, 2], 2, 0)
+        >>> round(d[0], 3), round(d[1], 3)
+        (0.211, 0.105)
+    """
+    dist = {s: math.inf for s in sets}
+    dist[target] = 0.0
+    done: set[int] = set()
+    while len(done) < len(dist):
+        b = min((s for s in dist if s not in done), key=lambda s: dist[s])
+        if not math.isfinite(dist[b]):
+            break
+        done.add(b)
+        col = target_col if b == target else 0
+        for a in dist:
+            p = float(tipping[a, b, col])
+            if a != b and a not in done and p >= P_MIN:
+                dist[a] = min(dist[a], dist[b] - math.log(p))
+    return dist
+
+
+class QualitativeController:
+    """A course controller (``Controller``: callable on a ``CourseState``) that steers by
+    switching among a repertoire's parameter sets; see the module docstring.
+
+    Arguments:
+        rep: a repertoire (``n_sets``, ``environment``, ``control``, ``params(i)``,
+            ``attractors(i)``, ``label(i, z)``, ``tipping``; plan9.md §2).
+        goal: a :class:`Goal` or its text.
+
+    Raises:
+        InputError: a goal the repertoire cannot serve (``stop`` without a standing
+            attractor, a speed outside the repertoire's speeds by more than 5 %).
+
+    Example:
+        >>> from types import SimpleNamespace as NS
+        >>> class Rep:                         # two sets, slope 0, basins split at z = 0
+        ...     n_sets, environment, control = 2, ("slope",), ("gain",)
+        ...     tipping = np.array([[[0.5, 0.5], [0.5, 0.5]]] * 2)
+        ...     def params(self, i): return {"slope": 0.0, "gain": float(i)}
+        ...     def attractors(self, i):
+        ...         return [NS(stable=True, features={"speed": 0.3 + 0.1 * i})]
+        ...     def label(self, i, z): return 0 if (z[0] > 0) == (i == 1) else -1
+        >>> c = QualitativeController(Rep(), "speed=0.4")
+        >>> state = NS(step=3, z=np.array([1.0]), params={"slope": 0.0, "gain": 0.0})
+        >>> c(state), c.decisions[-1].reason
+        ({'gain': 1.0}, 'direct')
+    """
+
+    def __init__(self, rep: Any, goal: Goal | str) -> None:
+        self.rep = rep
+        self.goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
+        self.env_names = tuple(rep.environment)
+        self.control = tuple(rep.control)
+        self._params = [dict(rep.params(i)) for i in range(rep.n_sets)]
+        self._scores = [self._set_scores(i) for i in range(rep.n_sets)]
+        self._check_goal()
+        self._groups: dict[tuple[float, ...], list[int]] = {}
+        for i, p in enumerate(self._params):
+            self._groups.setdefault(tuple(p[n] for n in self.env_names), []).append(i)
+        self._env_values = {n: np.array(sorted({p[n] for p in self._params}))
+                            for n in self.env_names}
+        self._plans = {k: self._plan(v) for k, v in self._groups.items()}
+        self.decisions: list[Decision] = []
+
+    # ---------------------------------------------------------------- setup
+    def _set_scores(self, i: int) -> list[float]:
+        """Goal cost of each attractor of set ``i`` (inf for unstable ones)."""
+        return [self.goal.cost(a.features) if a.stable else math.inf
+                for a in self.rep.attractors(i)]
+
+    def _check_goal(self) -> None:
+        best = min((min(s, default=math.inf) for s in self._scores), default=math.inf)
+        speeds = [_feature(a.features, "speed") for i in range(self.rep.n_sets)
+                  for a in self.rep.attractors(i) if a.stable]
+        speeds = [v for v in speeds if math.isfinite(v)]
+        if self.goal.kind == "stop" and not math.isfinite(best):
+            raise InputError("--goal stop: this body has no standing attractor in the "
+                             "repertoire (every stable attractor walks, speed >= "
+                             f"{REST_SPEED:g} m/s); allowed goals here: speed=V, survive, "
+                             "slowest")
+        if not speeds:
+            raise InputError("the repertoire has no stable gait: nothing to steer to")
+        if self.goal.kind == "speed":
+            lo, hi = min(speeds), max(speeds)
+            if not lo * 0.95 <= self.goal.value <= hi * 1.05:
+                raise InputError(f"--goal speed={self.goal.value:g} is unreachable; the "
+                                 f"repertoire's gaits walk {lo:.3g} .. {hi:.3g} m/s")
+
+    def _plan(self, sets: list[int]) -> tuple[int, int, dict[int, float]] | None:
+        """Target set, its gait column and the tipping distances to it (None: no gait)."""
+        best = (math.inf, -1, -1)
+        for i in sets:
+            for j, c in enumerate(self._scores[i]):
+                best = min(best, (c, i, j))
+        if not math.isfinite(best[0]):
+            return None
+        _, target, col = best
+        return target, col, tipping_distances(self.rep.tipping, sets, target, col)
+
+    # ---------------------------------------------------------------- steering
+    def environment(self, params: Mapping[str, float]) -> tuple[float, ...]:
+        """The repertoire's environment values nearest to ``params`` (e.g. the slope)."""
+        out = []
+        for n in self.env_names:
+            grid = self._env_values[n]
+            out.append(float(grid[np.argmin(np.abs(grid - float(params[n])))]))
+        return tuple(out)
+
+    def _current(self, sets: list[int], params: Mapping[str, float]) -> int | None:
+        for i in sets:
+            if all(abs(self._params[i][n] - float(params.get(n, math.nan))) <= 1e-12
+                   for n in self.control):
+                return i
+        return None
+
+    def choose(self, z: np.ndarray, params: Mapping[str, float]) -> tuple[int | None, str,
+                                                                          float]:
+        """The set for section state ``z`` under parameters ``params``: ``(set or None,
+        reason, tipping distance to the target)``; see the module docstring."""
+        env = self.environment(params)
+        sets = self._groups[env]
+        cur = self._current(sets, params)
+        plan = self._plans[env]
+        if plan is None or not np.all(np.isfinite(z)):
+            return cur, "none", math.inf
+        target, col, dist = plan
+        lab_t = self.rep.label(target, z)
+        if lab_t == col:
+            return target, ("keep" if cur == target else "direct"), 0.0
+        labels = {i: self.rep.label(i, z) for i in sets if i != target}
+        if lab_t >= 0:
+            labels[target] = lab_t
+        holding = {i: lab for i, lab in labels.items() if lab >= 0}
+        if not holding:
+            return cur, "none", math.inf
+
+        def reach(i: int) -> float:  # path length to the target's gait from set i's gait
+            return dist[i] if holding[i] == 0 and i != target else math.inf
+
+        def own(i: int) -> float:  # goal cost of the gait the state goes to under set i
+            s = self._scores[i]
+            return s[holding[i]] if holding[i] < len(s) else math.inf
+
+        pick = min(holding, key=lambda i: (reach(i), i != cur, own(i)))
+        if math.isfinite(reach(pick)):
+            return pick, ("keep" if pick == cur else "path"), reach(pick)
+        pick = min(holding, key=lambda i: (own(i), i != cur))
+        return pick, ("keep" if pick == cur else "holding"), math.inf
+
+    def __call__(self, state: Any) -> dict[str, float] | None:
+        """Parameter overrides for the next step (only the control names), or None to keep
+        the current ones."""
+        z = np.asarray(state.z, dtype=np.float64)
+        i, reason, d = self.choose(z, state.params)
+        self.decisions.append(Decision(int(state.step), -1 if i is None else i, reason, d))
+        if i is None:
+            return None
+        new = {n: self._params[i][n] for n in self.control}
+        if all(abs(new[n] - float(state.params.get(n, math.nan))) <= 1e-12 for n in new):
+            return None
+        return new
+
+    @property
+    def switches(self) -> int:
+        """Switches made so far (crossings whose choice changed the set)."""
+        return sum(d.reason in ("direct", "path", "holding") for d in self.decisions)
