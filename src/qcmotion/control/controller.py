@@ -248,6 +248,11 @@ class QualitativeController:
             out.append(float(grid[np.argmin(np.abs(grid - float(params[n])))]))
         return tuple(out)
 
+    def target(self, params: Mapping[str, float]) -> int | None:
+        """The set whose gait serves the goal best in the environment of ``params``."""
+        plan = self._plans[self.environment(params)]
+        return None if plan is None else plan[0]
+
     def _current(self, sets: list[int], params: Mapping[str, float]) -> int | None:
         for i in sets:
             if all(abs(self._params[i][n] - float(params.get(n, math.nan))) <= 1e-12

@@ -1,0 +1,223 @@
+"""The controller beside the best fixed parameter set: run a scenario's course for the
+qualitative controller and for every fixed set of the repertoire, score each by the
+scenario's figure of merit (:mod:`qcmotion.control.scenarios`), and report the controller
+with the best fixed set as its ``baseline`` (the ``qcm control`` JSON, DESIGN.md §6).
+
+Example:
+    >>> better("speed", 0.01, 0.2), better("terrain", 3.0, 5.0)
+    (True, False)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from qcmotion.control.scenarios import (
+    PUSH_AFTER,
+    PUSH_STEP,
+    GoalSchedule,
+    Outcome,
+    Setting,
+    fixed_sets,
+    outcome,
+    run_setting,
+    speed_error,
+    steps_to_gait,
+)
+
+__all__ = ["compare", "largest_push", "better", "score", "SPEED_TOL", "PUSH_TOL", "PUSH_MAX"]
+
+#: Speed tracking counts as success within this relative error.
+SPEED_TOL = 0.05
+#: Bisection resolution and upper bound of the push scenario's impulses (N s).
+PUSH_TOL, PUSH_MAX = 0.005, 3.0
+
+
+def _key(name: str, figure: Any) -> float:
+    """A number to maximize for the figure of merit of scenario ``name``."""
+    if figure is None:
+        return -math.inf
+    if name == "push":
+        return float(figure["forward"]) + float(figure["backward"])
+    if name in ("speed", "start"):
+        return -float(figure)
+    return float(figure)
+
+
+def better(name: str, a: Any, b: Any) -> bool:
+    """Whether figure of merit ``a`` beats ``b`` in scenario ``name``."""
+    return _key(name, a) > _key(name, b)
+
+
+def score(name: str, course: Any, setting: Setting, section: tuple[str, ...]) -> tuple[Any,
+                                                                                     bool]:
+    """``(figure of merit, success)`` of one course of scenario ``name`` (``custom``: a
+    user course, scored by the distance walked)."""
+    ok = course.failure is None and int(course.n_steps) >= setting.steps
+    if name == "speed":
+        err = speed_error(course, setting.goals, steps=setting.steps)
+        return err, ok and err <= SPEED_TOL
+    if name == "start":
+        k = steps_to_gait(course, section)
+        return k, ok and k is not None
+    dist = float(course.distance)
+    if name == "terrain" and setting.terrain is not None:
+        ok = ok and dist > float(setting.terrain.xs[-1])
+    return dist, ok
+
+
+def _gait_start(system: Any, rep: Any, control: Mapping[str, float],
+                params: Mapping[str, float]) -> np.ndarray | None:
+    """The full state on the stable gait of the set with these control values in the
+    environment nearest ``params`` (None when that set has none)."""
+    env = {n: float(params.get(n, system.param_dict().get(n, 0.0))) for n in rep.environment}
+    best, pick = math.inf, None
+    for i in range(rep.n_sets):
+        p = rep.params(i)
+        if any(abs(p[n] - v) > 1e-12 for n, v in control.items()):
+            continue
+        d = sum(abs(p[n] - env[n]) for n in rep.environment)
+        if d < best:
+            best, pick = d, i
+    if pick is None:
+        return None
+    gaits = [a for a in rep.attractors(pick) if a.stable]
+    if not gaits:
+        return None
+    pv = system.param_vector(dict(params, **control))
+    return np.asarray(system.section.lift(np.asarray(gaits[0].z), pv), dtype=np.float64)
+
+
+def largest_push(survives: Callable[[float], bool], tol: float = PUSH_TOL,
+                 hi: float = PUSH_MAX) -> float:
+    """The largest impulse ``P >= 0`` with ``survives(P)``, by doubling from 0.05 N s and
+    bisection to ``tol`` (assumes one threshold; 0 when even no push falls).
+
+    Example:
+        >>> round(largest_push(lambda p: p < 0.3), 2)
+        0.3
+    """
+    if not survives(0.0):
+        return 0.0
+    lo, p = 0.0, 0.05
+    while p < hi and survives(p):
+        lo, p = p, 2 * p
+    if p >= hi:
+        if survives(hi):
+            return hi
+        p = hi
+    while p - lo > tol:
+        mid = 0.5 * (lo + p)
+        lo, p = (mid, p) if survives(mid) else (lo, mid)
+    return lo
+
+
+def _push_runner(system: Any, rep: Any, setting: Setting, params: Mapping[str, float],
+                 control: Mapping[str, float] | None, goals) -> tuple[Callable[[float], Any],
+                                                                      dict[str, float]]:
+    """``(run(px) -> Course, start control values)`` of a push course walked from the gait
+    of ``control`` (the controller when ``goals`` is given, starting on its target's gait)."""
+    from qcmotion.core.course import Push
+
+    if control is None:
+        target = GoalSchedule(rep, goals).parts[0][1].target(system.param_dict(params))
+        control = {} if target is None else {n: rep.params(target)[n] for n in rep.control}
+    x0 = _gait_start(system, rep, control, params)
+
+    def run(px: float) -> Any:
+        pushes = (Push(px=float(px), py=0.0, step=PUSH_STEP),)
+        s = replace(setting, pushes=pushes, steps=PUSH_STEP + PUSH_AFTER)
+        ctl = GoalSchedule(rep, goals) if goals is not None else None
+        return run_setting(system, s, dict(params, **control), ctl, x0=x0)
+
+    return run, dict(control)
+
+
+def _push_outcome(system, rep, setting, params, control, goals):
+    """``(figure, run, start control)``: the largest pushes survived forward and backward
+    (bisection) and the course runner."""
+    run, used = _push_runner(system, rep, setting, params, control, goals)
+
+    def ok(px: float) -> bool:
+        c = run(px)
+        return c.failure is None and int(c.n_steps) >= PUSH_STEP + PUSH_AFTER
+
+    fig = {"forward": largest_push(ok), "backward": largest_push(lambda p: ok(-p))}
+    return fig, run, used
+
+
+def _names(rep: Any) -> tuple[str, ...]:
+    return tuple(rep.control)
+
+
+def compare(system: Any, rep: Any, name: str, setting: Setting,
+            params: Mapping[str, float] | None = None,
+            fixed: Mapping[str, float] | None = None) -> dict:
+    """The ``qcm control`` JSON of scenario ``name`` on ``setting``.
+
+    Arguments:
+        system: the model (a walker).
+        rep: its repertoire.
+        name: a scenario of :data:`~qcmotion.control.scenarios.SCENARIOS` but ``rough``,
+            or ``custom`` (a user course scored by distance).
+        setting: the course.
+        params: the model's parameter overrides (the controller's start parameters).
+        fixed: run this fixed control set instead of the controller.
+
+    Returns:
+        ``{"success", "steps", "distance", "falls", "switches", "failure",
+        "figure_of_merit", "params_per_step", "baseline": {same keys}}``.
+    """
+    params = dict(params or {})
+    pd = system.param_dict(params)
+    start = {n: float(pd[n]) for n in _names(rep)}
+    if name == "push" and not setting.pushes:
+        return _compare_push(system, rep, setting, params, fixed, start)
+    section = tuple(system.section.free)
+    results: list[tuple[Outcome, dict]] = []
+    for ctl in fixed_sets(rep):
+        c = run_setting(system, setting, dict(params, **ctl))
+        fig, ok = score(name, c, setting, section)
+        results.append((outcome(c, _names(rep), dict(start, **ctl), fig, ok), ctl))
+    base = _best(name, results)
+    if fixed is not None:
+        c = run_setting(system, setting, dict(params, **fixed))
+        main_start = dict(start, **fixed)
+    else:
+        c = run_setting(system, setting, params, GoalSchedule(rep, setting.goals))
+        main_start = start
+    fig, ok = score(name, c, setting, section)
+    main = outcome(c, _names(rep), main_start, fig, ok)
+    return dict(main.to_json(), baseline=base.to_json())
+
+
+def _best(name: str, results: list[tuple[Outcome, dict]]) -> Outcome:
+    best = results[0][0]
+    for o, _ in results[1:]:
+        if better(name, o.figure_of_merit, best.figure_of_merit):
+            best = o
+    return best
+
+
+def _compare_push(system, rep, setting, params, fixed, start) -> dict:
+    figs = [_push_outcome(system, rep, setting, params, ctl, None)
+            for ctl in fixed_sets(rep)]
+    fig_b, run_b, ctl_b = max(figs, key=lambda t: _key("push", t[0]))
+    if fixed is not None:
+        fig_m, run_m, ctl_m = _push_outcome(system, rep, setting, params, dict(fixed), None)
+    else:
+        fig_m, run_m, ctl_m = _push_outcome(system, rep, setting, params, None,
+                                            setting.goals)
+    demo = fig_b["forward"] + 2 * PUSH_TOL  # just beyond what the best fixed set survives
+    s = replace(setting, steps=PUSH_STEP + PUSH_AFTER)
+    out = []
+    for fig, run, ctl in ((fig_m, run_m, ctl_m), (fig_b, run_b, ctl_b)):
+        c = run(demo)
+        ok = c.failure is None and int(c.n_steps) >= s.steps
+        out.append(outcome(c, _names(rep), dict(start, **ctl), fig, ok))
+    return dict(out[0].to_json(), baseline=out[1].to_json())
