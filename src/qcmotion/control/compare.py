@@ -118,15 +118,11 @@ def largest_push(survives: Callable[[float], bool], tol: float = PUSH_TOL,
 
 
 def _push_runner(system: Any, rep: Any, setting: Setting, params: Mapping[str, float],
-                 control: Mapping[str, float] | None, goals) -> tuple[Callable[[float], Any],
-                                                                      dict[str, float]]:
-    """``(run(px) -> Course, start control values)`` of a push course walked from the gait
-    of ``control`` (the controller when ``goals`` is given, starting on its target's gait)."""
+                 control: Mapping[str, float], goals) -> Callable[[float], Any]:
+    """``run(px) -> Course``: the push course walked from the gait of the fixed set
+    ``control`` with its parameters, under the controller of ``goals`` when given."""
     from qcmotion.core.course import Push
 
-    if control is None:
-        target = GoalSchedule(rep, goals).parts[0][1].target(system.param_dict(params))
-        control = {} if target is None else {n: rep.params(target)[n] for n in rep.control}
     x0 = _gait_start(system, rep, control, params)
 
     def run(px: float) -> Any:
@@ -135,20 +131,16 @@ def _push_runner(system: Any, rep: Any, setting: Setting, params: Mapping[str, f
         ctl = GoalSchedule(rep, goals) if goals is not None else None
         return run_setting(system, s, dict(params, **control), ctl, x0=x0)
 
-    return run, dict(control)
+    return run
 
 
-def _push_outcome(system, rep, setting, params, control, goals):
-    """``(figure, run, start control)``: the largest pushes survived forward and backward
-    (bisection) and the course runner."""
-    run, used = _push_runner(system, rep, setting, params, control, goals)
-
+def _push_figure(run: Callable[[float], Any]) -> dict[str, float]:
+    """The largest pushes survived forward and backward (bisection)."""
     def ok(px: float) -> bool:
         c = run(px)
         return c.failure is None and int(c.n_steps) >= PUSH_STEP + PUSH_AFTER
 
-    fig = {"forward": largest_push(ok), "backward": largest_push(lambda p: ok(-p))}
-    return fig, run, used
+    return {"forward": largest_push(ok), "backward": largest_push(lambda p: ok(-p))}
 
 
 def _names(rep: Any) -> tuple[str, ...]:
@@ -205,19 +197,31 @@ def _best(name: str, results: list[tuple[Outcome, dict]]) -> Outcome:
 
 
 def _compare_push(system, rep, setting, params, fixed, start) -> dict:
-    figs = [_push_outcome(system, rep, setting, params, ctl, None)
-            for ctl in fixed_sets(rep)]
-    fig_b, run_b, ctl_b = max(figs, key=lambda t: _key("push", t[0]))
+    """Push scenario: every fixed set pushed on its own gait; the controller (or the
+    ``fixed`` set) starts on the best fixed set's gait with its parameters."""
+    runs = []
+    for ctl in fixed_sets(rep):
+        if _gait_start(system, rep, ctl, params) is None:
+            continue  # no gait to push
+        run = _push_runner(system, rep, setting, params, ctl, None)
+        runs.append((_push_figure(run), run, ctl))
+    if not runs:
+        from qcmotion.core.system import InputError
+
+        raise InputError("push scenario: no fixed set of the repertoire has a stable gait "
+                         "in this environment")
+    fig_b, run_b, ctl_b = max(runs, key=lambda t: _key("push", t[0]))
     if fixed is not None:
-        fig_m, run_m, ctl_m = _push_outcome(system, rep, setting, params, dict(fixed), None)
+        run_m = _push_runner(system, rep, setting, params, dict(fixed), None)
+        ctl_m = dict(fixed)
     else:
-        fig_m, run_m, ctl_m = _push_outcome(system, rep, setting, params, None,
-                                            setting.goals)
+        run_m = _push_runner(system, rep, setting, params, ctl_b, setting.goals)
+        ctl_m = ctl_b
+    fig_m = _push_figure(run_m)
     demo = fig_b["forward"] + 2 * PUSH_TOL  # just beyond what the best fixed set survives
-    s = replace(setting, steps=PUSH_STEP + PUSH_AFTER)
     out = []
     for fig, run, ctl in ((fig_m, run_m, ctl_m), (fig_b, run_b, ctl_b)):
         c = run(demo)
-        ok = c.failure is None and int(c.n_steps) >= s.steps
+        ok = c.failure is None and int(c.n_steps) >= PUSH_STEP + PUSH_AFTER
         out.append(outcome(c, _names(rep), dict(start, **ctl), fig, ok))
     return dict(out[0].to_json(), baseline=out[1].to_json())

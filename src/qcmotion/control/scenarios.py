@@ -8,10 +8,13 @@ Scenarios (courses measured in ``docs/control.md``):
     The polyline :data:`TERRAIN` (flat, uphill -0.02 rad, flat, downhill 0.04 rad, flat),
     goal ``survive``. Figure of merit: distance walked (m).
 ``push``
-    Flat ground; each run walks its own gait and gets a horizontal hip impulse at crossing
-    :data:`PUSH_STEP`, then walks :data:`PUSH_AFTER` steps. The largest impulse survived
-    forward and backward is found by bisection (:func:`largest_push`). Figure of merit:
-    ``{"forward": N s, "backward": N s}``.
+    Flat ground; a horizontal hip impulse at crossing :data:`PUSH_STEP` (the start state,
+    just after a heel strike), then :data:`PUSH_AFTER` steps. Each fixed set is pushed on
+    its own gait; the controller on the best fixed set's gait, with its parameters, and
+    may switch at the crossing of the push. The largest impulse survived forward and
+    backward is found by bisection (:func:`~qcmotion.control.compare.largest_push`).
+    Figure of merit: ``{"forward": N s, "backward": N s}``; the best fixed set has the
+    largest sum.
 ``speed``
     Flat ground, goal speeds :data:`SPEEDS` switched at given crossings. Figure of merit:
     the largest relative speed error from three steps after each change to the next.
@@ -50,7 +53,7 @@ SPEEDS = ((0, 0.32), (12, 0.37), (24, 0.34))
 #: Steps tracked after a goal change before the speed error counts.
 SETTLE = 3
 #: The crossing at which the push scenario pushes, and the steps walked after it.
-PUSH_STEP, PUSH_AFTER = 4, 20
+PUSH_STEP, PUSH_AFTER = 0, 20
 #: "On a gait": consecutive section states closer than this (max norm).
 ON_GAIT = 1e-3
 #: Default steps per scenario.
