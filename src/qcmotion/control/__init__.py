@@ -1,0 +1,23 @@
+"""Qualitative control: repertoires of parameter sets with their gaits and basins, style.
+
+The public verbs are re-exported here: :class:`RepertoireSpec`, :func:`build_repertoire`,
+:func:`load_repertoire`, :func:`default_spec`, :func:`default_repertoire`,
+:class:`Repertoire`, :class:`GaitAttractor`. Modules: ``spec`` (what a repertoire
+computes), ``gaits`` (one set's attractors), ``matching`` (global ids), ``sampling``
+(basin samples, direct-method labels), ``tipping``, ``rep_store`` (the partial store),
+``build_tasks`` / ``build`` (the build), ``rep_dataset`` (the stored variables),
+``repertoire`` (the :class:`Repertoire` view).
+"""
+
+from qcmotion.control.gaits import FEATURES, GaitAttractor
+from qcmotion.control.repertoire import (
+    Repertoire,
+    build_repertoire,
+    default_repertoire,
+    default_spec,
+    load_repertoire,
+)
+from qcmotion.control.spec import RepertoireSpec
+
+__all__ = ["RepertoireSpec", "Repertoire", "GaitAttractor", "FEATURES", "build_repertoire",
+           "load_repertoire", "default_spec", "default_repertoire"]
