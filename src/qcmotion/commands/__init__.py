@@ -10,4 +10,5 @@ module listed here.
 """
 
 MODULES: tuple[str, ...] = ("models", "simulate", "equilibria", "cycle", "gait", "animate",
-                            "demo", "reproduce", "export", "basins", "topology", "sweep")
+                            "demo", "reproduce", "export", "basins", "topology", "sweep",
+                            "repertoire")

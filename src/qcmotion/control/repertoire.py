@@ -219,8 +219,10 @@ def build_repertoire(system: HybridSystem, spec: RepertoireSpec,
 def default_spec(system: HybridSystem) -> RepertoireSpec:
     """A small repertoire of ``system`` that builds in a few minutes on two cores.
 
-    For the walkers with a CPG: ``osc.gain_out`` x ``osc.tonic`` x ``slope`` (where
-    walker-cpg walks, docs/repertoire.md), basins 16 x 16.
+    For the walkers with a CPG: ``osc.gain_out`` in {0.2, 0.4, 0.6} x ``osc.tonic`` in
+    {1.0, 1.5, 2.0} (control) x ``slope`` in {-0.02, 0, 0.04} (environment), 27 sets,
+    basins 24 x 24: where walker-cpg walks uphill, on the level and downhill
+    (plan9.md "Changes", docs/repertoire.md).
 
     Raises:
         InputError: a model with no default repertoire.
@@ -230,8 +232,8 @@ def default_spec(system: HybridSystem) -> RepertoireSpec:
         raise InputError(f"model '{system.name}' has no default repertoire; give the grid "
                          "(qcm repertoire build MODEL --param NAME=lo:hi:n)")
     return RepertoireSpec(grid=(("osc.gain_out", (0.2, 0.4, 0.6)),
-                                ("osc.tonic", (0.5, 1.0, 1.5)),
-                                ("slope", (0.0, 0.01, 0.02))), basin_n=16)
+                                ("osc.tonic", (1.0, 1.5, 2.0)),
+                                ("slope", (-0.02, 0.0, 0.04))), basin_n=24)
 
 
 def default_repertoire(system: HybridSystem, progress=True) -> Repertoire:
