@@ -1,0 +1,305 @@
+"""The mean first-passage time from a Markov chain on a mesh of reachable states.
+
+Byl & Tedrake ("Metastable walking machines", IJRR 28(8), 2009, §4) discretize the
+post-step states of a walker on random terrain: a mesh of states that the walker reaches,
+grown from the start state by sampling (an image farther than a distance ``radius`` from
+every mesh point becomes a new mesh point), each image assigned to its nearest mesh point,
+and one absorbing state for the fall. With ``K`` random draws per mesh state the
+transition probabilities are the sampled fractions; ``Q`` (mesh x mesh) is the chain
+without the fall state, and the expected steps to absorption solve
+
+    (I - Q) m = 1        (m = N 1, N = (I - Q)^-1 the fundamental matrix)
+
+so ``m[0]`` is the MFPT from the start state (mesh point 0), counting the step that
+falls as :mod:`qcmotion.control.metastability` does. The largest eigenvalue ``lam`` of
+``Q`` gives the *metastable* MFPT ``1 / (1 - lam)``: the expected steps to a fall from the
+quasi-stationary distribution, which the walker forgets its start in favour of (Byl &
+Tedrake's ``1 / (1 - lambda_2)`` of the full chain). A mesh state that cannot reach the
+fall state at all has ``m = inf``.
+
+Distances are Euclidean in coordinates divided by ``scale`` (default: the spread of the
+states a short Monte-Carlo pilot visits). The chain's uncertainty from the sampled
+transitions is a parametric bootstrap: each state's ``K`` draws are redrawn from its
+sampled row and the system solved again; it does not measure the discretization error
+(nearest-neighbour assignment), which shrinks with ``radius``. ``beyond`` reports the
+fraction of non-fall images farther than ``radius`` from the mesh (after ``max_states``
+mesh points no new ones are added).
+
+Example:
+    >>> import numpy as np
+    >>> def walk(Z, rng):                      # +-1 random walk, falls at 0 and 6
+    ...     Z = Z + rng.choice([-1.0, 1.0], size=Z.shape)
+    ...     return Z, (Z[:, 0] <= 0) | (Z[:, 0] >= 6)
+    >>> ch = markov_chain(walk, [3.0], samples=2000, radius=0.5, scale=[1.0], seed=0)
+    >>> len(ch.mesh), round(ch.mfpt().value)      # exact: 3 x (6 - 3) = 9
+    (5, 9)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from qcmotion.control.metastability import (
+    MFPT,
+    StepMap,
+    check_count,
+    progress_bar,
+)
+from qcmotion.core.system import InputError
+
+__all__ = ["Chain", "markov_chain", "expected_steps"]
+
+#: Most mesh states and most samples per state.
+MAX_STATES = 20_000
+MAX_SAMPLES = 100_000
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A sampled Markov chain on a mesh (module docstring).
+
+    Arguments:
+        mesh: (M, d) mesh states; row 0 is the start state.
+        counts: (M, M + 1) sampled transition counts (SciPy CSR), last column the fall.
+        samples: draws per mesh state (each row of ``counts`` sums to it).
+        scale: (d,) coordinate scales of the distance.
+        radius: mesh radius (scaled units).
+        beyond: fraction of non-fall images farther than ``radius`` from the mesh.
+    """
+
+    mesh: np.ndarray
+    counts: np.ndarray
+    samples: int
+    scale: np.ndarray
+    radius: float
+    beyond: float
+
+    def mfpt(self, boot: int = 200, confidence: float = 0.95, seed: int = 0) -> MFPT:
+        """MFPT from the start state, with a parametric-bootstrap interval.
+
+        Arguments:
+            boot: bootstrap resamples of the sampled transitions (0: no interval).
+            confidence: level of the interval.
+            seed: seed of the resampling.
+
+        Returns:
+            The :class:`~qcmotion.control.metastability.MFPT` (``details``: ``metastable``,
+            the quasi-stationary MFPT ``1 / (1 - lam)``, with its own interval).
+        """
+        boot = check_count("boot", boot, 0, 10**5)
+        if not 0.0 < confidence < 1.0:
+            raise InputError(f"confidence = {confidence!r} must be in (0, 1)")
+        P = self.counts / self.samples
+        value, meta = expected_steps(P)[0], metastable_steps(P)
+        low = high = value
+        mlow = mhigh = meta
+        if boot:
+            rng = np.random.default_rng(seed)
+            reps = np.array([_resampled(P, self.samples, rng) for _ in range(boot)])
+            a = (1.0 - confidence) / 2.0
+            low, high = (float(np.quantile(reps[:, 0], q)) for q in (a, 1 - a))
+            mlow, mhigh = (float(np.quantile(reps[:, 1], q)) for q in (a, 1 - a))
+        return MFPT(float(value), low, high, confidence, "markov-chain", "fundamental-matrix",
+                    len(self.mesh), int(round(self.counts[:, -1].sum())), 0,
+                    {"samples": self.samples, "radius": self.radius, "beyond": self.beyond,
+                     "metastable": meta, "metastable_low": mlow, "metastable_high": mhigh,
+                     "boot": boot})
+
+
+def _resampled(P, k: int, rng: np.random.Generator) -> tuple[float, float]:
+    """``P`` with each row's ``k`` draws redrawn from the row (all rows in one pass: a
+    uniform per draw, offset by its row, located in the rows' cumulative sums)."""
+    M = P.shape[0]
+    cum = np.cumsum(P.data)
+    start = np.concatenate([[0.0], cum[P.indptr[1:-1] - 1]])
+    within = cum - np.repeat(start, np.diff(P.indptr))  # cumulative sum within each row
+    keys = within + np.repeat(np.arange(M), np.diff(P.indptr))
+    keys[P.indptr[1:] - 1] = np.arange(M) + 1.0  # each row's total is exactly 1
+    u = (rng.random((M, k)) + np.arange(M)[:, None]).ravel()
+    hits = np.bincount(np.searchsorted(keys, u, side="right"), minlength=len(keys))
+    R = P.copy()
+    R.data = hits[:len(keys)] / k
+    return float(expected_steps(R)[0]), metastable_steps(R)
+
+
+def expected_steps(P: np.ndarray) -> np.ndarray:
+    """Expected steps to absorption ``m`` from every transient state.
+
+    Arguments:
+        P: (M, M + 1) transition probabilities (dense or SciPy sparse), last column the
+            absorbing fall state.
+
+    Returns:
+        (M,) ``m`` solving ``(I - Q) m = 1`` on the states that reach the fall surely;
+        ``inf`` for a state from which the chain can avoid the fall forever.
+
+    Example:
+        >>> expected_steps(np.array([[0.9, 0.1]])).round(12).tolist()
+        [10.0]
+    """
+    import scipy.sparse as sps
+    from scipy.sparse.csgraph import connected_components
+    from scipy.sparse.linalg import splu
+
+    P = sps.csr_matrix(P)
+    M = P.shape[0]
+    Q = P[:, :-1].tocsr()
+    fall = np.asarray(P[:, -1].todense()).ravel()
+    ncomp, comp = connected_components(Q, directed=True, connection="strong")
+    coo = Q.tocoo()
+    leaves = np.zeros(ncomp, dtype=bool)  # a component that some probability leaves
+    out = comp[coo.row] != comp[coo.col]
+    leaves[comp[coo.row[out]]] = True
+    leaves[comp[fall > 0]] = True
+    trapped = ~leaves[comp]  # closed classes of Q: never fall
+    # states that can reach a trapped state have m = inf
+    reach = trapped.copy()
+    R = Q.T.tocsr()
+    frontier = np.flatnonzero(reach)
+    while frontier.size:
+        nxt = np.unique(R[frontier].indices)
+        nxt = nxt[~reach[nxt]]
+        reach[nxt] = True
+        frontier = nxt
+    m = np.full(M, math.inf)
+    ok = np.flatnonzero(~reach)
+    if ok.size:
+        A = sps.identity(ok.size, format="csc") - Q[ok][:, ok].tocsc()
+        m[ok] = splu(A).solve(np.ones(ok.size))
+    return m
+
+
+def metastable_steps(P: np.ndarray) -> float:
+    """``1 / (1 - lam)``, ``lam`` the largest eigenvalue of the chain without its fall
+    state (``inf`` when ``lam = 1``).
+
+    Example:
+        >>> round(metastable_steps(np.array([[0.5, 0.45, 0.05], [0.45, 0.5, 0.05]])), 9)
+        20.0
+    """
+    import scipy.sparse as sps
+
+    Q = sps.csr_matrix(P)[:, :-1]
+    if Q.shape[0] <= 40:
+        lam = float(np.max(np.abs(np.linalg.eigvals(Q.toarray()))))
+    else:
+        from scipy.sparse.linalg import eigs
+
+        lam = float(np.abs(eigs(Q, k=1, which="LM", return_eigenvectors=False,
+                                tol=1e-10)[0]))
+    return 1.0 / (1.0 - lam) if lam < 1.0 - 1e-15 else math.inf
+
+
+def _add_to_net(mesh: list[np.ndarray], cands: np.ndarray, radius: float,
+                limit: int) -> list[int]:
+    """Greedy ``radius``-net: append to ``mesh`` (scaled points) each candidate farther than
+    ``radius`` from all mesh points; returns the indices of the added mesh points."""
+    from scipy.spatial import cKDTree
+
+    if not len(cands) or len(mesh) >= limit:
+        return []
+    d, _ = cKDTree(np.array(mesh)).query(cands, k=1)
+    far = cands[d > radius]
+    if not len(far):
+        return []
+    near = cKDTree(far).query_ball_point(far, radius)
+    taken = np.zeros(len(far), dtype=bool)
+    added: list[int] = []
+    for i, c in enumerate(far):
+        if len(mesh) >= limit:
+            break
+        if taken[i]:
+            continue
+        taken[near[i]] = True
+        mesh.append(c)
+        added.append(len(mesh) - 1)
+    return added
+
+
+def _pilot_scale(step: StepMap, z0: np.ndarray, seed: int, steps: int = 30,
+                 runs: int = 16) -> np.ndarray:
+    """Spread (standard deviation) of the states a short Monte-Carlo pilot visits, per
+    coordinate (1 where it does not vary)."""
+    rng = np.random.default_rng(seed)
+    Z = np.repeat(z0[None, :], runs, axis=0)
+    seen = [z0[None, :]]
+    for _ in range(steps):
+        Zn, f = step(Z, rng)
+        f = np.asarray(f, dtype=bool)
+        if f.all():
+            break
+        Z = np.asarray(Zn, dtype=np.float64)[~f]
+        seen.append(Z)
+    s = np.std(np.concatenate(seen), axis=0)
+    return np.where(s > 1e-12 * (1.0 + np.abs(z0)), s, 1.0)
+
+
+def markov_chain(step: StepMap, z0, samples: int = 100, radius: float = 0.5,
+                 max_states: int = 2000, scale=None, seed: int = 0,
+                 progress: bool = False) -> Chain:
+    """Mesh and sampled transitions of the chain (module docstring).
+
+    Arguments:
+        step: the stochastic step map (:mod:`qcmotion.control.metastability`).
+        z0: start state (mesh point 0).
+        samples: draws ``K`` per mesh state, in ``[1, 10**5]``.
+        radius: mesh radius in scaled coordinates, > 0.
+        max_states: most mesh states, in ``[1, 20000]``.
+        scale: (d,) coordinate scales (default: a short Monte-Carlo pilot's spread).
+        seed: seed of all random draws.
+        progress: show a progress bar over the mesh states.
+
+    Returns:
+        The :class:`Chain`.
+
+    Raises:
+        InputError: an argument out of range.
+    """
+    samples = check_count("samples", samples, 1, MAX_SAMPLES)
+    max_states = check_count("max_states", max_states, 1, MAX_STATES)
+    if not (isinstance(radius, float | int) and 0.0 < radius < math.inf):
+        raise InputError(f"radius = {radius!r} must be in (0, inf)")
+    z0 = np.atleast_1d(np.asarray(z0, dtype=np.float64))
+    if scale is None:
+        scale = _pilot_scale(step, z0, seed + 1)
+    scale = np.asarray(scale, dtype=np.float64).reshape(-1)
+    if scale.shape != z0.shape or not np.all((scale > 0) & np.isfinite(scale)):
+        raise InputError(f"scale must hold {z0.size} positive finite numbers")
+    rng = np.random.default_rng(seed)
+    mesh = [z0 / scale]
+    images: list[np.ndarray] = []  # per mesh state: (K, d) scaled images, NaN rows = fell
+    pending = [0]
+    with progress_bar(progress, max_states, "Markov-chain states") as advance:
+        while pending:
+            Z = np.repeat(np.array([mesh[i] for i in pending]) * scale, samples, axis=0)
+            Zn, f = step(Z, rng)
+            Zn = np.asarray(Zn, dtype=np.float64) / scale
+            Zn[np.asarray(f, dtype=bool)] = np.nan
+            images.extend(Zn.reshape(len(pending), samples, -1))
+            advance(len(pending))
+            live = Zn[~np.isnan(Zn[:, 0])]
+            pending = _add_to_net(mesh, live, float(radius), max_states)
+    return _assemble(np.array(mesh), images, samples, scale, float(radius))
+
+
+def _assemble(mesh: np.ndarray, images: list[np.ndarray], samples: int, scale: np.ndarray,
+              radius: float) -> Chain:
+    """Counts of every mesh state's images by nearest mesh point (fall: the last column)."""
+    import scipy.sparse as sps
+    from scipy.spatial import cKDTree
+
+    M = len(mesh)
+    im = np.concatenate(images)
+    row = np.repeat(np.arange(M), samples)
+    ok = ~np.isnan(im[:, 0])
+    col = np.full(im.shape[0], M)
+    d = np.zeros(0)
+    if ok.any():
+        d, col[ok] = cKDTree(mesh).query(im[ok], k=1)
+    counts = sps.csr_matrix((np.ones(row.size), (row, col)), shape=(M, M + 1))
+    counts.sum_duplicates()
+    beyond = float(np.mean(d > radius)) if d.size else 0.0
+    return Chain(mesh * scale, counts, samples, scale, radius, beyond)

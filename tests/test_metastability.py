@@ -1,0 +1,167 @@
+"""Mean first-passage times (Byl & Tedrake 2009): the Monte-Carlo estimators under
+censoring and the Markov chain on a mesh, against analytic MFPTs."""
+
+import numpy as np
+import pytest
+
+from qcmotion.control.metastability import FirstPassage, geometric_mle, km_mean, monte_carlo
+from qcmotion.control.mfpt_chain import expected_steps, markov_chain, metastable_steps
+from qcmotion.core.system import InputError
+
+# AR(1) step map z' = A z + S eps, eps ~ N(0, 1), fall when |z'| > B
+A, S, B = 0.8, 0.5, 1.6
+
+
+def ar1(Z, rng):
+    Zn = A * Z + S * rng.standard_normal(Z.shape)
+    return Zn, np.abs(Zn[:, 0]) > B
+
+
+def _ar1_kernel(n: int = 300):
+    """Nystrom discretization (Gauss-Legendre on [-B, B]) of the AR(1) transition density
+    restricted to the non-fall interval."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    y, w = B * x, B * w
+
+    def k(z):
+        return np.exp(-0.5 * ((y[None, :] - A * np.asarray(z)[:, None]) / S) ** 2) / (
+            S * np.sqrt(2 * np.pi)) * w[None, :]
+    return y, k
+
+
+def ar1_mfpt(z0: float) -> float:
+    """m(z) = 1 + int_{-B}^{B} k(z, y) m(y) dy, solved by quadrature."""
+    y, k = _ar1_kernel()
+    m = np.linalg.solve(np.eye(len(y)) - k(y), np.ones(len(y)))
+    return float(1.0 + k([z0])[0] @ m)
+
+
+def ar1_metastable() -> float:
+    """1 / (1 - lam), lam the largest eigenvalue of the restricted transition operator."""
+    y, k = _ar1_kernel()
+    return float(1.0 / (1.0 - np.max(np.abs(np.linalg.eigvals(k(y))))))
+
+
+def coin(p):
+    def step(Z, rng):
+        return Z, rng.random(len(Z)) < p
+    return step
+
+
+def test_quadrature_reference_is_converged():
+    """The AR(1) references do not depend on the quadrature order (so they are truths)."""
+    y, k = _ar1_kernel(450)
+    m = np.linalg.solve(np.eye(len(y)) - k(y), np.ones(len(y)))
+    assert abs(1.0 + k([0.0])[0] @ m - ar1_mfpt(0.0)) < 1e-8
+
+
+def test_geometric_censored_estimators_find_one_over_p():
+    """p = 0.02 per step, runs censored at 20 steps (two thirds censored): both censored
+    estimators bracket 1/p = 50; the naive mean of the observed times does not."""
+    fp = monte_carlo(coin(0.02), [0.0], runs=3000, cap=20, seed=0)
+    km, geo = km_mean(fp, seed=1), geometric_mle(fp)
+    naive = fp.times.mean()
+    print(f"\n1/p = 50: censored {fp.censored}/{fp.runs}; Kaplan-Meier+tail {km.value:.1f} "
+          f"[{km.low:.1f}, {km.high:.1f}], geometric MLE {geo.value:.1f} "
+          f"[{geo.low:.1f}, {geo.high:.1f}], naive mean {naive:.1f}")
+    assert fp.censored > fp.runs / 2
+    assert km.contains(50.0) and geo.contains(50.0)
+    assert not km.contains(naive) and not geo.contains(naive)
+
+
+def test_transient_needs_kaplan_meier():
+    """From z0 = 1.4 near the AR(1) fall threshold the fall hazard is high at first (a
+    start transient), so the first-passage time is not geometric: the geometric MLE with
+    runs censored at 20 steps is biased, the Kaplan-Meier mean with a geometric tail is
+    not; both against the quadrature MFPT."""
+    truth = ar1_mfpt(1.4)
+    fp = monte_carlo(ar1, [1.4], runs=4000, cap=20, seed=3)
+    km, geo = km_mean(fp, seed=2), geometric_mle(fp)
+    print(f"\nAR(1) from 1.4: quadrature {truth:.2f}; Kaplan-Meier+tail {km.value:.2f} "
+          f"[{km.low:.2f}, {km.high:.2f}]; geometric MLE {geo.value:.2f} "
+          f"[{geo.low:.2f}, {geo.high:.2f}]; censored {fp.censored}/{fp.runs}")
+    assert km.contains(truth)
+    assert not geo.contains(truth)
+
+
+def test_uncensored_kaplan_meier_is_the_sample_mean():
+    fp = FirstPassage(np.array([1, 4, 2, 9]), np.ones(4, dtype=bool), 10)
+    assert km_mean(fp).value == pytest.approx(4.0, abs=1e-12)
+
+
+def test_chain_state_independent_fall():
+    """A one-state chain falling with p = 0.04: m = 1/p = 25 inside the chain's interval."""
+    ch = markov_chain(coin(0.04), [0.0], samples=20000, radius=1.0, scale=[1.0], seed=0)
+    e = ch.mfpt(boot=300)
+    print(f"\none state, 1/p = 25: chain {e.value:.2f} [{e.low:.2f}, {e.high:.2f}]")
+    assert len(ch.mesh) == 1 and e.contains(25.0)
+    assert e.details["metastable"] == pytest.approx(e.value, rel=1e-9)
+
+
+def test_chain_random_walk_between_absorbing_walls():
+    """Symmetric +-1 random walk on 1..9, absorbed at 0 and 10: the expected time from k is
+    k (10 - k) (gambler's ruin); the chain finds the integer states as its mesh."""
+    def walk(Z, rng):
+        Zn = Z + rng.choice([-1.0, 1.0], size=Z.shape)
+        return Zn, (Zn[:, 0] <= 0) | (Zn[:, 0] >= 10)
+
+    ch = markov_chain(walk, [3.0], samples=4000, radius=0.5, scale=[1.0], seed=0)
+    e = ch.mfpt(boot=300)
+    assert sorted(ch.mesh[:, 0].tolist()) == [float(k) for k in range(1, 10)]
+    m = expected_steps(ch.counts / ch.samples)
+    print(f"\nrandom walk from 3: exact 21, chain {e.value:.2f} [{e.low:.2f}, {e.high:.2f}]")
+    assert e.contains(21.0)
+    exact = np.array([k * (10 - k) for k in ch.mesh[:, 0]])
+    assert np.max(np.abs(m / exact - 1)) < 0.05
+
+
+def test_chain_and_monte_carlo_match_the_ar1_quadrature():
+    """AR(1): the Markov chain on a mesh of reachable states (radius 0.05) and Monte Carlo
+    both bracket the quadrature MFPT from 0; the chain's metastable MFPT brackets the
+    quadrature 1 / (1 - lam)."""
+    truth, meta = ar1_mfpt(0.0), ar1_metastable()
+    ch = markov_chain(ar1, [0.0], samples=1600, radius=0.05, seed=0)
+    e = ch.mfpt(boot=200, seed=1)
+    km = km_mean(monte_carlo(ar1, [0.0], runs=3000, cap=60, seed=4), seed=5)
+    print(f"\nAR(1) from 0: quadrature {truth:.2f}, chain ({len(ch.mesh)} states) {e.value:.2f} "
+          f"[{e.low:.2f}, {e.high:.2f}], Monte Carlo {km.value:.2f} [{km.low:.2f}, "
+          f"{km.high:.2f}]; metastable: quadrature {meta:.2f}, chain "
+          f"{e.details['metastable']:.2f} [{e.details['metastable_low']:.2f}, "
+          f"{e.details['metastable_high']:.2f}]")
+    assert e.contains(truth) and km.contains(truth)
+    assert e.details["metastable_low"] <= meta <= e.details["metastable_high"]
+    assert ch.beyond == 0.0
+
+
+def test_a_coarse_mesh_is_visibly_worse():
+    """The exact chain on a mesh has a discretization error that the radius controls:
+    radius 0.8 (three states) misses the quadrature MFPT by more than radius 0.05 does."""
+    truth = ar1_mfpt(0.0)
+    errs = []
+    for r in (0.8, 0.05):
+        ch = markov_chain(ar1, [0.0], samples=4000, radius=r, seed=0)
+        errs.append(abs(ch.mfpt(boot=0).value - truth))
+    assert errs[0] > 3 * errs[1]
+
+
+def test_trapped_states_never_fall():
+    """A chain that can stay forever in a closed class has MFPT inf from there."""
+    P = np.array([[0.5, 0.5, 0.0], [0.0, 1.0, 0.0]])
+    assert expected_steps(P).tolist() == [np.inf, np.inf]
+    P = np.array([[0.5, 0.25, 0.25], [0.0, 0.5, 0.5]])
+    assert expected_steps(P) == pytest.approx([3.0, 2.0])
+    assert metastable_steps(np.array([[1.0, 0.0]])) == np.inf
+
+
+@pytest.mark.parametrize("call", [
+    lambda: monte_carlo(coin(0.1), [0.0], runs=0),
+    lambda: monte_carlo(coin(0.1), [0.0], cap=-1),
+    lambda: km_mean(monte_carlo(coin(0.1), [0.0], runs=3), confidence=1.5),
+    lambda: km_mean(monte_carlo(coin(0.1), [0.0], runs=3), tail=1.0),
+    lambda: markov_chain(coin(0.1), [0.0], radius=0.0),
+    lambda: markov_chain(coin(0.1), [0.0], samples=0),
+    lambda: markov_chain(coin(0.1), [0.0], scale=[-1.0]),
+])
+def test_bad_arguments_name_the_field(call):
+    with pytest.raises(InputError):
+        call()
