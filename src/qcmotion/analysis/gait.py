@@ -23,7 +23,7 @@ from qcmotion.analysis.cycles import SectionMap
 from qcmotion.analysis.fixed_point import stability
 from qcmotion.bodies.body import body_of
 from qcmotion.core.codegen import load_kernels
-from qcmotion.core.interrupts import sigint_guard
+from qcmotion.core.interrupt import sigint_guard
 from qcmotion.core.simulate import Solver, batch_step_map
 from qcmotion.core.system import GuardSection, HybridSystem, InputError
 

@@ -63,7 +63,7 @@ from qcmotion.analysis.sweep_spec import (
 )
 from qcmotion.analysis.sweep_store import finish, finished, open_partial, partial_path
 from qcmotion.analysis.workers import run_tasks
-from qcmotion.core.interrupts import sigint_guard
+from qcmotion.core.interrupt import sigint_guard
 from qcmotion.core.system import HybridSystem, InputError
 
 __all__ = ["SweepSpec", "parse_params", "metric_keys", "sweep", "dask_client",
