@@ -5,9 +5,11 @@ Run::
 
     .venv/bin/python benchmarks/bench_jacobians.py            # prints a Markdown table
     .venv/bin/python benchmarks/bench_jacobians.py --write    # also appends RESULTS.md
+    .venv/bin/python benchmarks/bench_jacobians.py --quick    # best of 3 (a busy machine)
 
 Per model: the Jacobian method used by default (exact or numerical derivatives), the warm
-wall time of one Jacobian by that method and by central differences (best of 7), and the
+wall time of one Jacobian by that method and by central differences (best of 7; of 3 with
+``--quick``), and the
 largest multiplier error of each at the default tolerance against central differences of
 maps integrated at rtol 1e-12 (the oracle).
 """
@@ -16,7 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +27,10 @@ from qcmotion.analysis.cycles import SectionMap, find_cycle
 from qcmotion.analysis.gait import gait
 from qcmotion.core.simulate import Solver
 from qcmotion.models import get_model
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_engine import machine  # noqa: E402  (sibling modules, not a package)
+from bench_walker import _best  # noqa: E402
 
 MODELS = ("mass-spring-cpg", "ball-cpg", "matsuoka", "walker", "walker-cpg")
 
@@ -38,17 +44,7 @@ def _point(name: str) -> np.ndarray:
     return np.array(list(c.section_state.values()))
 
 
-def _best(f, repeats: int = 7) -> float:
-    f()
-    best = np.inf
-    for _ in range(repeats):
-        t = time.perf_counter()
-        f()
-        best = min(best, time.perf_counter() - t)
-    return best
-
-
-def row(name: str) -> str:
+def row(name: str, repeats: int) -> str:
     m = get_model(name)
     p = m.param_vector()
     z = _point(name)
@@ -62,8 +58,9 @@ def row(name: str) -> str:
         a = np.sort_complex(np.linalg.eigvals(J))
         return float(np.max(np.abs(a - np.sort_complex(np.linalg.eigvals(oracle)))))
 
-    t_var = _best(lambda: auto.jacobian(z))
-    t_cd = _best(lambda: cd.jacobian(z))
+    auto.jacobian(z), cd.jacobian(z)  # warm
+    t_var = _best(lambda: auto.jacobian(z), repeats)
+    t_cd = _best(lambda: cd.jacobian(z), repeats)
     return (f"| {name} | {len(z)} | {auto.jacobian_kind} | {1e3 * t_var:.2f} | "
             f"{1e3 * t_cd:.2f} | {t_var / t_cd:.2f} | {err(auto):.1e} | {err(cd):.1e} |")
 
@@ -71,15 +68,20 @@ def row(name: str) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help="append to benchmarks/RESULTS.md")
+    ap.add_argument("--quick", action="store_true", help="best of 3 instead of 7")
     args = ap.parse_args()
-    lines = [f"### Step-map Jacobians, {time.strftime('%Y-%m-%d %H:%M')}", "",
-             f"Machine: {os.cpu_count()} cores, NUMBA_NUM_THREADS="
-             f"{os.environ.get('NUMBA_NUM_THREADS', 'all')}; default tolerances "
-             "(rtol 1e-9, atol 1e-11); warm, best of 7.", "",
+    repeats = 3 if args.quick else 7
+    mach = machine()
+    load = " / ".join(f"{x:.2f}" for x in os.getloadavg())
+    lines = [f"### Step-map Jacobians, {mach.pop('date')}" + (" (--quick)" if args.quick
+                                                              else ""), "",
+             "Machine: " + "; ".join(f"{k} {v}" for k, v in mach.items())
+             + f"; load average (1 / 5 / 15 min) at the start {load}; default tolerances "
+             f"(rtol 1e-9, atol 1e-11); warm, best of {repeats}.", "",
              "| model | m | variational kind | variational ms | central (2m maps) ms | "
              "ratio | multiplier error variational | multiplier error central |",
              "|---|---:|---|---:|---:|---:|---:|---:|"]
-    lines += [row(name) for name in MODELS]
+    lines += [row(name, repeats) for name in MODELS]
     text = "\n".join(lines) + "\n"
     print(text)
     if args.write:
