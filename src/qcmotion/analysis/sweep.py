@@ -169,9 +169,12 @@ def sweep(system: HybridSystem, axes: Sequence[Axis], metrics: Sequence[str],
     todo = [i for i in range(spec.n_chunks) if not flags[i]]
     n_done = spec.n_chunks - len(todo)
     blob = pack_system(system)
-    with sigint_guard():  # in-process chunks call kernels: Ctrl-C stays a clean interrupt
-        for k, values in run_tasks(run_chunk, [(blob, spec, i) for i in todo], workers,
-                                   client):
+    tasks = [(blob, spec, i) for i in todo]
+    # in-process chunks call kernels: the guard keeps Ctrl-C a clean interrupt; leaving
+    # early closes the generator, which kills the workers at once
+    with sigint_guard(), contextlib.closing(run_tasks(run_chunk, tasks, workers,
+                                                       client)) as results:
+        for k, values in results:
             a, b = (x * spec.per_point for x in spec.bounds(todo[k]))
             for name, v in zip(names, values, strict=True):
                 g[name][a:b] = v

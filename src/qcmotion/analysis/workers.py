@@ -2,9 +2,11 @@
 die with their parent.
 
 A local worker asks the kernel (Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)``) to be killed
-when the process that started it dies, and, where that is unavailable, runs a watchdog
-thread that exits when its parent process id changes. So a ``SIGKILL`` of a ``qcm
-sweep`` driver leaves no orphaned worker computing on.
+when the process that started it dies, and runs a watchdog thread that exits when its
+parent process id changes (every platform). So a ``SIGKILL`` of a ``qcm sweep`` or ``qcm
+reproduce`` driver leaves no orphaned worker computing (or writing) on. Each local worker
+runs one Numba thread (``NUMBA_NUM_THREADS=1`` unless set): the processes are the
+parallelism.
 
 Results are yielded in the calling thread only (no callback runs on an executor or
 progress thread). Workers are spawned with SIGINT ignored: a terminal's Ctrl-C reaches the
@@ -43,7 +45,6 @@ def die_with_parent(parent: int) -> None:
     Arguments:
         parent: the parent's pid as the parent saw it (if it already died, exit now).
     """
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     if sys.platform.startswith("linux"):
         try:
             import ctypes
@@ -56,6 +57,12 @@ def die_with_parent(parent: int) -> None:
         os._exit(1)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
                      name="qcm-parent-watchdog").start()
+
+
+def _worker_init(parent: int) -> None:
+    """Initializer of a local worker: one Numba thread, dies with ``parent``."""
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    die_with_parent(parent)
 
 
 @contextlib.contextmanager
@@ -84,7 +91,7 @@ def _local(fn, tasks, workers) -> Iterator[tuple[int, object]]:
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     pool = ProcessPoolExecutor(min(workers, len(tasks)), mp_context=mp.get_context("spawn"),
-                               initializer=die_with_parent, initargs=(os.getpid(),))
+                               initializer=_worker_init, initargs=(os.getpid(),))
     try:
         with _sigint_ignored():  # workers are spawned by submit()
             futs = {pool.submit(fn, *args): i for i, args in enumerate(tasks)}
@@ -114,7 +121,8 @@ def _dask(fn, tasks, client) -> Iterator[tuple[int, object]]:
 
 def run_tasks(fn: Callable, tasks: Sequence[tuple], workers: int = 1,
               client=None) -> Iterator[tuple[int, object]]:
-    """Yield ``(index, fn(*tasks[index]))`` as tasks finish (any order).
+    """Yield ``(index, fn(*tasks[index]))`` as tasks finish (any order). Close the
+    generator (``contextlib.closing``) when leaving early: that kills the local workers.
 
     Arguments:
         fn: a picklable module-level function.

@@ -9,9 +9,10 @@ the other sections are kept from its ``claims.json``, so the page always shows t
 report. ``DIR`` is replaced only when it is a folder this command wrote (it holds a
 ``run.json``) or empty; anything else is refused.
 
-Worker processes (``jobs > 1``) die with their parent: each sets ``PR_SET_PDEATHSIG`` (Linux)
-and runs a watchdog thread that exits when the parent's pid changes; they ignore SIGINT, so
-Ctrl-C reaches the driver only, which cancels what is pending and terminates them at once.
+Worker processes (``jobs > 1``, :func:`qcmotion.analysis.workers.run_tasks`) die with their
+parent: each sets ``PR_SET_PDEATHSIG`` (Linux) and runs a watchdog thread that exits when the
+parent's pid changes; they ignore SIGINT, so Ctrl-C reaches the driver only, which cancels
+what is pending and kills them at once.
 
 Example:
     >>> import tempfile
@@ -20,6 +21,7 @@ Example:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
@@ -29,10 +31,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from qcmotion.analysis.workers import run_tasks
 from qcmotion.core.system import HybridSystem, InputError
 from qcmotion.experiments import SECTION_MODULES, registry
 from qcmotion.experiments.base import Claim, Context, Experiment, Result
-from qcmotion.experiments.workers import WorkerPool, worker_init
 from qcmotion.io.store import write_json
 
 __all__ = ["reproduce", "load_claims", "verdict_counts"]
@@ -97,14 +99,17 @@ def _run_one(exp: Experiment, ctx: Context, out: Path) -> tuple[list[Claim], dic
 
 
 def _worker(section: str, key: str, quick: bool, seed: int, out: str):
-    """Run experiment ``key`` of ``section`` in a worker process."""
+    """Run experiment ``key`` of ``section`` in a worker process (figures drawn with Agg)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
     exp = next(e for e in registry(section) if e.key == key)
     return _run_one(exp, Context(quick=quick, seed=seed, warm=True), Path(out))
 
 
 def _execute_all(exps: list[Experiment], ctx: Context, out: Path, jobs: int, bar, task):
     """Results of every experiment, in ``exps`` order (``jobs`` worker processes)."""
-    if jobs <= 1:
+    if jobs <= 1 or len(exps) <= 1:
         results = []
         for exp in exps:
             bar.update(task, description=f"§{exp.section} {exp.title[:48]}")
@@ -112,13 +117,11 @@ def _execute_all(exps: list[Experiment], ctx: Context, out: Path, jobs: int, bar
             bar.advance(task)
         return results
     results: list = [None] * len(exps)
-    with WorkerPool(jobs, worker_init) as pool:
-        futures = {pool.submit(_worker, e.section, e.key, ctx.quick, ctx.seed, str(out)): i
-                   for i, e in enumerate(exps)}
-        bar.update(task, description=f"{len(exps)} experiments on {jobs} processes")
-        for fut in pool.as_completed(futures):
-            i = futures[fut]
-            results[i] = fut.result()
+    tasks = [(e.section, e.key, ctx.quick, ctx.seed, str(out)) for e in exps]
+    bar.update(task, description=f"{len(exps)} experiments on {jobs} processes")
+    with contextlib.closing(run_tasks(_worker, tasks, workers=jobs)) as done:
+        for i, result in done:
+            results[i] = result
             bar.update(task, description=f"done §{exps[i].section} {exps[i].title[:40]}")
             bar.advance(task)
     return results
