@@ -284,73 +284,61 @@ def _branches(header: str, bodies: list[str], ret: str = "") -> list[str]:
     return out
 
 
-def generate(body: Body) -> str:
-    """Numba source of the TMT functions of ``body`` (see the module docstring).
-
-    Arguments:
-        body: the description.
-
-    Returns:
-        Source text that expects ``njit``, ``np`` and ``math`` in its namespace (the
-        engine's generated module header provides them).
-    """
+def _saddle(d: Derived, qd, pr, n: int, c: int, impact: bool) -> str:
+    """Body of one contact's saddle-point solve: the swing phase
+    ``[Mbar D'; D 0][qdd; lam] = [fbar + u; -h]`` or the impact
+    ``[Mbar D'; D 0][qdp; Lam] = [Mbar qd; 0]``, filled into ``A`` and solved by Gauss."""
     import sympy as sp
 
     from qcmotion.core.symbolic import print_block
 
-    d = derive(body)
-    q, qd, k, refs, names = _symbols(body)
-    pr = _printer(body, q, qd, k, refs)
+    D, h = d.D[c], d.h[c]
+    m = D.shape[0]
+    N = n + m
+    w = N + 1
+    exprs, targets = [], []
+    for i in range(n):
+        for j in range(n):
+            exprs.append(d.Mbar[i, j])
+            targets.append(f"A[{i * w + j}]")
+        for r in range(m):
+            exprs.append(D[r, i])
+            targets += [f"A[{i * w + n + r}]"]
+        if impact:
+            exprs.append(sum((d.Mbar[i, j] * qd[j] for j in range(n)), sp.Integer(0)))
+        else:
+            exprs.append(d.fbar[i])
+        targets.append(f"A[{i * w + N}]")
+    for r in range(m):
+        for j in range(n):
+            exprs.append(D[r, j])
+            targets.append(f"A[{(n + r) * w + j}]")
+        for s in range(m):
+            exprs.append(sp.Integer(0))
+            targets.append(f"A[{(n + r) * w + n + s}]")
+        exprs.append(sp.Integer(0) if impact else -h[r])
+        targets.append(f"A[{(n + r) * w + N}]")
+    ind = "        "
+    lines = [print_block(exprs, targets, pr, ind)]
+    if not impact:
+        lines += [f"{ind}for i in range({n}):", f"{ind}    A[i * {w} + {N}] += u[i]"]
+    out = "qdp" if impact else "qdd"
+    lines += [f"{ind}code = tmt_gauss(A, {N})",
+              f"{ind}for i in range({n}):", f"{ind}    {out}[i] = A[i * {w} + {N}]",
+              f"{ind}for r in range({m}):", f"{ind}    lam[r] = A[({n} + r) * {w} + {N}]",
+              f"{ind}return code"]
+    return "\n".join(lines)
+
+
+def _contact_blocks(body: Body, d: Derived, q, qd, names, pr) -> tuple[list[str], ...]:
+    """Per contact: the bodies of ``tmt_complete`` (dependent coordinates and rates),
+    ``tmt_reference``, ``tmt_constraint`` and ``tmt_contact`` (D and h)."""
+    import sympy as sp
+
+    from qcmotion.core.symbolic import print_block
+
     n = body.n
     ind = "        "
-    src = [f'"""TMT functions of body {body.name!r} (qcmotion.bodies.tmt, key {body.key()})."""',
-           _GAUSS]
-
-    def saddle(c: int, impact: bool) -> str:
-        D, h = d.D[c], d.h[c]
-        m = D.shape[0]
-        N = n + m
-        w = N + 1
-        exprs, targets = [], []
-        for i in range(n):
-            for j in range(n):
-                exprs.append(d.Mbar[i, j])
-                targets.append(f"A[{i * w + j}]")
-            for r in range(m):
-                exprs.append(D[r, i])
-                targets += [f"A[{i * w + n + r}]"]
-            if impact:
-                exprs.append(sum((d.Mbar[i, j] * qd[j] for j in range(n)), sp.Integer(0)))
-            else:
-                exprs.append(d.fbar[i])
-            targets.append(f"A[{i * w + N}]")
-        for r in range(m):
-            for j in range(n):
-                exprs.append(D[r, j])
-                targets.append(f"A[{(n + r) * w + j}]")
-            for s in range(m):
-                exprs.append(sp.Integer(0))
-                targets.append(f"A[{(n + r) * w + n + s}]")
-            exprs.append(sp.Integer(0) if impact else -h[r])
-            targets.append(f"A[{(n + r) * w + N}]")
-        lines = [print_block(exprs, targets, pr, ind)]
-        if not impact:
-            lines += [f"{ind}for i in range({n}):", f"{ind}    A[i * {w} + {N}] += u[i]"]
-        out = "qdp" if impact else "qdd"
-        lines += [f"{ind}code = tmt_gauss(A, {N})",
-                  f"{ind}for i in range({n}):", f"{ind}    {out}[i] = A[i * {w} + {N}]",
-                  f"{ind}for r in range({m}):", f"{ind}    lam[r] = A[({n} + r) * {w} + {N}]",
-                  f"{ind}return code"]
-        return "\n".join(lines)
-
-    nc = len(body.contacts)
-    src += _branches("def tmt_swing(c, q, qd, k, u, qdd, lam, A):",
-                     [saddle(c, False) for c in range(nc)])
-    src += ["    return 1", ""]
-    src += _branches("def tmt_impact(c, q, qd, k, qdp, lam, A):",
-                     [saddle(c, True) for c in range(nc)])
-    src += ["    return 1", ""]
-
     complete, reference, constraint, contact = [], [], [], []
     for ci, c in enumerate(body.contacts):
         C = [_parse(s, names) for s in c.constraints]
@@ -384,6 +372,35 @@ def generate(body: Body) -> str:
         targets = [f"D[{r * n + j}]" for r in range(D.shape[0]) for j in range(n)]
         targets += [f"h[{r}]" for r in range(D.shape[0])]
         contact.append(print_block(exprs, targets, pr, ind))
+    return complete, reference, constraint, contact
+
+
+def generate(body: Body) -> str:
+    """Numba source of the TMT functions of ``body`` (see the module docstring).
+
+    Arguments:
+        body: the description.
+
+    Returns:
+        Source text that expects ``njit``, ``np`` and ``math`` in its namespace (the
+        engine's generated module header provides them).
+    """
+    from qcmotion.core.symbolic import print_block
+
+    d = derive(body)
+    q, qd, k, refs, names = _symbols(body)
+    pr = _printer(body, q, qd, k, refs)
+    n = body.n
+    src = [f'"""TMT functions of body {body.name!r} (qcmotion.bodies.tmt, key {body.key()})."""',
+           _GAUSS]
+    nc = len(body.contacts)
+    src += _branches("def tmt_swing(c, q, qd, k, u, qdd, lam, A):",
+                     [_saddle(d, qd, pr, n, c, False) for c in range(nc)])
+    src += ["    return 1", ""]
+    src += _branches("def tmt_impact(c, q, qd, k, qdp, lam, A):",
+                     [_saddle(d, qd, pr, n, c, True) for c in range(nc)])
+    src += ["    return 1", ""]
+    complete, reference, constraint, contact = _contact_blocks(body, d, q, qd, names, pr)
     src += _branches("def tmt_complete(c, q, qd, k, ref):", complete, "0") + ["    return 1", ""]
     src += _branches("def tmt_reference(c, q, k, ref):", reference, "0") + ["    return 1", ""]
     src += _branches("def tmt_constraint(c, q, k, ref, out):", constraint, "0")

@@ -182,6 +182,46 @@ def event_derivative_source(states: Sequence[sp.Symbol], guards: Sequence[SymGua
     return out
 
 
+def _reset_source(states: Sequence[sp.Symbol], guards: Sequence[SymGuard],
+                  pr: NumbaPrinter) -> list[str]:
+    """Source lines of ``reset``: per guard its acceptance test, failure codes and map."""
+    n = len(states)
+    src = ["@njit", "def reset(k, t, y, p, y_new):"]
+    for k, g in enumerate(guards):
+        src.append(f"    if k == {k}:")
+        if g.accept is not None:
+            src.append(f"        if not ({pr.doprint(g.accept)}):")
+            src.append("            return -1")
+        for code, cond in g.failures:
+            src.append(f"        if {pr.doprint(cond)}:")
+            src.append(f"            return {int(code)}")
+        exprs = list(g.reset) if g.reset is not None else list(states)
+        src.append(print_block(exprs, [f"y_new[{i}]" for i in range(n)], pr, "        "))
+        src.append("        return 0")
+    return src + ["    return -1", ""]
+
+
+def _check_source(checks: Sequence[tuple[int, Any]], pr: NumbaPrinter) -> list[str]:
+    """Source lines of ``check``: the first failure condition that holds, else 0."""
+    src = ["@njit", "def check(t, y, p):"]
+    for code, cond in checks:
+        src.append(f"    if {pr.doprint(cond)}:")
+        src.append(f"        return {int(code)}")
+    return src + ["    return 0", ""]
+
+
+def _jacobian_source(jac_exprs: sp.Matrix, pr: NumbaPrinter) -> list[str]:
+    """Source lines of ``jac``: the nonzero entries of the field's Jacobian (smooth parts)."""
+    n = jac_exprs.shape[0]
+    flat, targets = [], []
+    for i in range(n):
+        for j in range(jac_exprs.shape[1]):
+            if jac_exprs[i, j] != 0:
+                flat.append(_smooth_part(jac_exprs[i, j]))
+                targets.append(f"J[{i}, {j}]")
+    return ["@njit", "def jac(t, y, p, J):", print_block(flat, targets, pr), ""]
+
+
 def symbolic_system(name: str, states: Sequence[sp.Symbol],
                     params: Sequence[tuple[sp.Symbol, Param]], rhs: Sequence[sp.Expr],
                     guards: Sequence[SymGuard] = (),
@@ -227,34 +267,12 @@ def symbolic_system(name: str, states: Sequence[sp.Symbol],
     src += ["@njit", "def guard(t, y, p, g):",
             print_block([g.expr for g in guards], [f"g[{k}]" for k in range(len(guards))], pr),
             ""]
-    src += ["@njit", "def reset(k, t, y, p, y_new):"]
-    for k, g in enumerate(guards):
-        src.append(f"    if k == {k}:")
-        if g.accept is not None:
-            src.append(f"        if not ({pr.doprint(g.accept)}):")
-            src.append("            return -1")
-        for code, cond in g.failures:
-            src.append(f"        if {pr.doprint(cond)}:")
-            src.append(f"            return {int(code)}")
-        exprs = list(g.reset) if g.reset is not None else list(states)
-        src.append(print_block(exprs, [f"y_new[{i}]" for i in range(n)], pr, "        "))
-        src.append("        return 0")
-    src += ["    return -1", ""]
-    src += ["@njit", "def check(t, y, p):"]
-    for code, cond in checks:
-        src.append(f"    if {pr.doprint(cond)}:")
-        src.append(f"        return {int(code)}")
-    src += ["    return 0", ""]
+    src += _reset_source(states, guards, pr)
+    src += _check_source(checks, pr)
     jac_exprs = None
     if jacobian:
         jac_exprs = sp.Matrix(rhs).jacobian(sp.Matrix(states))
-        flat, targets = [], []
-        for i in range(n):
-            for j in range(n):
-                if jac_exprs[i, j] != 0:
-                    flat.append(_smooth_part(jac_exprs[i, j]))
-                    targets.append(f"J[{i}, {j}]")
-        src += ["@njit", "def jac(t, y, p, J):", print_block(flat, targets, pr), ""]
+        src += _jacobian_source(jac_exprs, pr)
         src += event_derivative_source(states, guards, pr)
     meta = dict(kwargs.pop("meta", {}) or {})
     meta["sympy"] = {"states": states, "params": [s for s, _ in params], "rhs": list(rhs),
