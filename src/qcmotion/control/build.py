@@ -23,6 +23,7 @@ Example:
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import sys
@@ -44,7 +45,7 @@ from qcmotion.control.rep_store import open_partial, partial_path, read_gaits, w
 from qcmotion.control.sampling import basin_box, draw_samples, standard_scale
 from qcmotion.control.spec import RepertoireSpec
 from qcmotion.control.tipping import tipping_matrix
-from qcmotion.core.interrupts import sigint_guard
+from qcmotion.core.interrupt import sigint_guard
 from qcmotion.core.system import HybridSystem, InputError
 
 __all__ = ["build_dataset", "check_sets", "PHASE_TITLES", "rich_progress", "temporary_partial",
@@ -76,10 +77,11 @@ def _run_phase(g, phase: str, fn, args_of, n_sets: int, workers: int, client,
     done = n_sets - len(todo)
     progress(phase, done, n_sets)
     tasks = [args_of(i) for i in todo]
-    for k, res in run_tasks(fn, tasks, workers, client):
-        write_set(g, phase, todo[k], {names[key]: v for key, v in res.items()})
-        done += 1
-        progress(phase, done, n_sets)
+    with contextlib.closing(run_tasks(fn, tasks, workers, client)) as results:
+        for k, res in results:  # closing on an early exit (Ctrl-C) kills the workers
+            write_set(g, phase, todo[k], {names[key]: v for key, v in res.items()})
+            done += 1
+            progress(phase, done, n_sets)
 
 
 def _ordered(g, ids_fn):
@@ -145,8 +147,6 @@ def build_dataset(system: HybridSystem, spec: RepertoireSpec, part: Path, resume
 def rich_progress(enabled: bool):
     """A context manager yielding a :data:`Progress` callback drawing a rich bar on a
     terminal (nothing when not ``enabled`` or stderr is no terminal)."""
-    import contextlib
-
     from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeRemainingColumn
     from rich.progress import Progress as Bar
 
