@@ -23,7 +23,7 @@ class FakeRep:
     control = ("gain",)
 
     def __init__(self, sets, tipping=None):
-        # sets: list of (slope, gain, speed, max_multiplier, (lo, hi))
+        # sets: list of (slope, gain, speed, max_multiplier, (lo, hi)[, gait z])
         self.sets = sets
         self.n_sets = len(sets)
         self.tipping = np.zeros((self.n_sets, self.n_sets, 2))
@@ -37,7 +37,8 @@ class FakeRep:
 
     def attractors(self, i):
         s = self.sets[i]
-        return [NS(id=i, z=np.array([0.5 * (s[4][0] + s[4][1])]), stable=True,
+        gz = s[5] if len(s) > 5 else 0.5 * (s[4][0] + s[4][1])
+        return [NS(id=i, z=np.array([gz]), stable=True,
                    features={"speed": s[2], "max_multiplier": s[3]})]
 
     def label(self, i, z):
@@ -145,3 +146,18 @@ def test_tipping_distances_are_shortest_paths():
     assert d[0] == pytest.approx(min(-3 * math.log(0.8), -math.log(0.4)))
     d = tipping_distances(T, [0, 1, 3], 3, 0)  # without set 2 the chain is cut
     assert d[1] == math.inf and d[0] == pytest.approx(-math.log(0.4))
+
+
+def test_keeps_a_set_whose_gait_the_state_approaches_despite_a_label_miss():
+    # the target (set 0) has its gait at z = 0.5 but its stored basin only covers
+    # [0.6, 1.0) (a sampling miss); a state that moved closer to the gait under set 0 is
+    # still in its basin (forward invariance): keep set 0. A jump away (a push) is
+    # re-planned from the labels: set 1 holds it.
+    rep = FakeRep([(0.0, 0.0, 0.40, 0.5, (0.6, 1.0), 0.5), (0.0, 1.0, 0.30, 0.5, (0.0, 3.0))])
+    c = QualitativeController(rep, "speed=0.40")
+    assert c(state(0.9, gain=1.0)) == {"gain": 0.0}            # held: direct
+    assert c(state(0.55, gain=0.0)) is None                    # label misses, 0.05 < 0.4
+    assert c.decisions[-1].reason == "keep"
+    assert c(state(0.52, gain=0.0)) is None                    # still approaching
+    assert c(state(2.5, gain=0.0)) == {"gain": 1.0}            # pushed away: set 1 holds
+    assert c.decisions[-1].reason == "holding"

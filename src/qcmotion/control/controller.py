@@ -20,6 +20,12 @@ parameters) and does this:
    better goal score). If no holding set reaches the target it picks the holding set whose
    own gait scores best; if no set holds the state it keeps the parameters.
 
+Basins are forward invariant: once a set was chosen for the basin that held the state, a
+state that has moved closer to that set's gait since the last crossing is still in that
+basin, whatever the stored (sampled, nearest-neighbour) labels say; the controller then
+counts the set as holding the state. A push that throws the state away from the gait ends
+this, and the labels decide again.
+
 A path ``s -> b -> target`` is executed one switch at a time, and each switch is checked
 by the basin labels again at its crossing, so the controller never switches to a set whose
 basin does not hold the state when another set's does.
@@ -34,6 +40,7 @@ Example:
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -49,6 +56,9 @@ GOALS = ("speed=V", "survive", "slowest", "stop")
 
 #: Tipping probabilities below this are no edge of the tipping graph.
 P_MIN = 1e-3
+
+#: Decisions kept in :attr:`QualitativeController.decisions` (the latest ones).
+MAX_DECISIONS = 10_000
 
 #: An attractor slower than this (m/s) is the body standing (goal ``stop``).
 REST_SPEED = 1e-3
@@ -202,7 +212,9 @@ class QualitativeController:
         self._env_values = {n: np.array(sorted({p[n] for p in self._params}))
                             for n in self.env_names}
         self._plans = {k: self._plan(v) for k, v in self._groups.items()}
-        self.decisions: list[Decision] = []
+        self.decisions: deque[Decision] = deque(maxlen=MAX_DECISIONS)
+        self._switches = 0
+        self._last: tuple[int, int, float] | None = None
 
     # ---------------------------------------------------------------- setup
     def _set_scores(self, i: int) -> list[float]:
@@ -260,26 +272,48 @@ class QualitativeController:
                 return i
         return None
 
+    def _gait_z(self, i: int, j: int) -> np.ndarray | None:
+        atts = self.rep.attractors(i)
+        return np.asarray(atts[j].z, dtype=np.float64) if 0 <= j < len(atts) else None
+
+    def _converging(self, cur: int | None, z: np.ndarray) -> int:
+        """The gait of the current set that the state has moved closer to since the last
+        crossing (a basin is forward invariant under its set, so a label that says
+        otherwise is a sampling error of the stored basin); -1 when not."""
+        last = self._last
+        if cur is None or last is None or last[0] != cur:
+            return -1
+        gz = self._gait_z(cur, last[1])
+        return last[1] if gz is not None and float(np.linalg.norm(z - gz)) < last[2] else -1
+
     def choose(self, z: np.ndarray, params: Mapping[str, float]) -> tuple[int | None, str,
                                                                           float]:
         """The set for section state ``z`` under parameters ``params``: ``(set or None,
         reason, tipping distance to the target)``; see the module docstring."""
+        pick, gait, reason, d = self._choose(z, params)
+        gz = None if pick is None else self._gait_z(pick, gait)
+        self._last = None if gz is None else (pick, gait, float(np.linalg.norm(z - gz)))
+        return pick, reason, d
+
+    def _choose(self, z: np.ndarray, params: Mapping[str, float]):
         env = self.environment(params)
         sets = self._groups[env]
         cur = self._current(sets, params)
         plan = self._plans[env]
         if plan is None or not np.all(np.isfinite(z)):
-            return cur, "none", math.inf
+            return cur, -1, "none", math.inf
         target, col, dist = plan
         lab_t = self.rep.label(target, z)
-        if lab_t == col:
-            return target, ("keep" if cur == target else "direct"), 0.0
+        if lab_t == col or (cur == target and self._converging(cur, z) == col):
+            return target, col, ("keep" if cur == target else "direct"), 0.0
         labels = {i: self.rep.label(i, z) for i in sets if i != target}
         if lab_t >= 0:
             labels[target] = lab_t
+        if cur is not None and labels.get(cur, -1) < 0:
+            labels[cur] = self._converging(cur, z)
         holding = {i: lab for i, lab in labels.items() if lab >= 0}
         if not holding:
-            return cur, "none", math.inf
+            return cur, -1, "none", math.inf
 
         def reach(i: int) -> float:  # path length to the target's gait from set i's gait
             return dist[i] if holding[i] == 0 and i != target else math.inf
@@ -290,9 +324,9 @@ class QualitativeController:
 
         pick = min(holding, key=lambda i: (reach(i), i != cur, own(i)))
         if math.isfinite(reach(pick)):
-            return pick, ("keep" if pick == cur else "path"), reach(pick)
+            return pick, holding[pick], ("keep" if pick == cur else "path"), reach(pick)
         pick = min(holding, key=lambda i: (own(i), i != cur))
-        return pick, ("keep" if pick == cur else "holding"), math.inf
+        return pick, holding[pick], ("keep" if pick == cur else "holding"), math.inf
 
     def __call__(self, state: Any) -> dict[str, float] | None:
         """Parameter overrides for the next step (only the control names), or None to keep
@@ -300,6 +334,7 @@ class QualitativeController:
         z = np.asarray(state.z, dtype=np.float64)
         i, reason, d = self.choose(z, state.params)
         self.decisions.append(Decision(int(state.step), -1 if i is None else i, reason, d))
+        self._switches += reason in ("direct", "path", "holding")
         if i is None:
             return None
         new = {n: self._params[i][n] for n in self.control}
@@ -310,4 +345,4 @@ class QualitativeController:
     @property
     def switches(self) -> int:
         """Switches made so far (crossings whose choice changed the set)."""
-        return sum(d.reason in ("direct", "path", "holding") for d in self.decisions)
+        return self._switches
