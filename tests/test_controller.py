@@ -161,3 +161,15 @@ def test_keeps_a_set_whose_gait_the_state_approaches_despite_a_label_miss():
     assert c(state(0.52, gain=0.0)) is None                    # still approaching
     assert c(state(2.5, gain=0.0)) == {"gain": 1.0}            # pushed away: set 1 holds
     assert c.decisions[-1].reason == "holding"
+
+
+def test_a_state_outside_the_basin_samples_is_not_classified():
+    # a repertoire that stores its samples: z[0] in [0, 2] -> box [-0.2, 2.2]
+    import xarray as xr
+
+    rep = FakeRep([(0.0, 0.0, 0.40, 0.5, (0.0, 9.0)), (0.0, 1.0, 0.30, 0.5, (0.0, 9.0))])
+    rep.ds = xr.Dataset({"samples": (("sample", "coord"), np.array([[0.0], [1.0], [2.0]]))})
+    c = QualitativeController(rep, "speed=0.40")
+    assert c(state(2.1, gain=1.0)) == {"gain": 0.0}            # inside: direct
+    assert c(state(3.0, gain=1.0)) is None                     # the label would hold ...
+    assert c.decisions[-1].reason == "outside"                 # ... but is not trusted

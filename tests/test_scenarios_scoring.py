@@ -99,7 +99,7 @@ class TwoSpeeds:
         return {"slope": 0.0, "gain": float(i)}
 
     def attractors(self, i):
-        return [NS(stable=True, features={"speed": 0.3 + 0.1 * i})]
+        return [NS(z=np.zeros(1), stable=True, features={"speed": 0.3 + 0.1 * i})]
 
     def label(self, i, z):
         return 0

@@ -20,6 +20,10 @@ parameters) and does this:
    better goal score). If no holding set reaches the target it picks the holding set whose
    own gait scores best; if no set holds the state it keeps the parameters.
 
+Labels are nearest-neighbour votes of stored basin samples, so a state outside the
+samples' region (their bounding box, widened by 10 %) is not classified: the controller
+keeps the parameters (reason ``outside``), e.g. the walker at rest before its first step.
+
 Basins are forward invariant: once a set was chosen for the basin that held the state, a
 state that has moved closer to that set's gait since the last crossing is still in that
 basin, whatever the stored (sampled, nearest-neighbour) labels say; the controller then
@@ -60,6 +64,9 @@ P_MIN = 1e-3
 #: Decisions kept in :attr:`QualitativeController.decisions` (the latest ones).
 MAX_DECISIONS = 10_000
 
+#: Widening of the basin samples' bounding box outside which labels are not trusted.
+BOX_MARGIN = 0.1
+
 #: An attractor slower than this (m/s) is the body standing (goal ``stop``).
 REST_SPEED = 1e-3
 
@@ -67,6 +74,18 @@ REST_SPEED = 1e-3
 def _feature(features: Mapping[str, float], name: str) -> float:
     v = features.get(name)
     return float(v) if v is not None and math.isfinite(float(v)) else math.inf
+
+
+def _sample_box(rep: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """The region the repertoire's basin samples cover (their bounding box widened by
+    :data:`BOX_MARGIN` of its size), or None when the repertoire does not say."""
+    ds = getattr(rep, "ds", None)
+    if ds is None or "samples" not in ds:
+        return None
+    S = np.asarray(ds["samples"].values, dtype=np.float64)
+    lo, hi = S.min(axis=0), S.max(axis=0)
+    pad = BOX_MARGIN * (hi - lo)
+    return lo - pad, hi + pad
 
 
 @dataclass(frozen=True)
@@ -125,7 +144,8 @@ class Goal:
 @dataclass(frozen=True)
 class Decision:
     """One crossing's choice: ``step``, the set chosen, why (``keep``, ``direct``,
-    ``path``, ``holding``, ``none``) and the tipping-path length to the target."""
+    ``path``, ``holding``, ``none``, ``outside``) and the tipping-path length to the
+    target."""
 
     step: int
     set: int
@@ -190,7 +210,8 @@ class QualitativeController:
         ...     tipping = np.array([[[0.5, 0.5], [0.5, 0.5]]] * 2)
         ...     def params(self, i): return {"slope": 0.0, "gain": float(i)}
         ...     def attractors(self, i):
-        ...         return [NS(stable=True, features={"speed": 0.3 + 0.1 * i})]
+        ...         return [NS(z=np.zeros(1), stable=True,
+        ...                    features={"speed": 0.3 + 0.1 * i})]
         ...     def label(self, i, z): return 0 if (z[0] > 0) == (i == 1) else -1
         >>> c = QualitativeController(Rep(), "speed=0.4")
         >>> state = NS(step=3, z=np.array([1.0]), params={"slope": 0.0, "gain": 0.0})
@@ -212,6 +233,7 @@ class QualitativeController:
         self._env_values = {n: np.array(sorted({p[n] for p in self._params}))
                             for n in self.env_names}
         self._plans = {k: self._plan(v) for k, v in self._groups.items()}
+        self._box = _sample_box(rep)
         self.decisions: deque[Decision] = deque(maxlen=MAX_DECISIONS)
         self._switches = 0
         self._last: tuple[int, int, float] | None = None
@@ -302,6 +324,9 @@ class QualitativeController:
         plan = self._plans[env]
         if plan is None or not np.all(np.isfinite(z)):
             return cur, -1, "none", math.inf
+        if self._box is not None and not (np.all(z >= self._box[0])
+                                          and np.all(z <= self._box[1])):
+            return cur, -1, "outside", math.inf
         target, col, dist = plan
         lab_t = self.rep.label(target, z)
         if lab_t == col or (cur == target and self._converging(cur, z) == col):

@@ -172,19 +172,26 @@ def _column(course: Any, name: str, default: float) -> np.ndarray:
     return np.full(ds.sizes["step"], default)
 
 
+def _walked(course: Any) -> int:
+    """Rows of ``course.steps`` that are crossings (a failed run adds a row at the fall)."""
+    return int(course.n_steps) + 1
+
+
 def params_per_step(course: Any, names: Sequence[str],
                     start: Mapping[str, float]) -> list[dict[str, float]]:
-    """The control parameters used from each crossing on."""
+    """The control parameters of each step walked (and of the step that fell)."""
     cols = {n: _column(course, n, float(start[n])) for n in names}
-    n = course.steps.sizes["step"]
+    n = int(course.n_steps) + (1 if course.failure is not None else 0)
+    n = min(n, course.steps.sizes["step"])
     return [{k: float(v[i]) for k, v in cols.items()} for i in range(n)]
 
 
 def speeds(course: Any) -> np.ndarray:
     """Speed of each step (m/s): world-x travel of the stance contact over the step's
     duration; entry ``k`` is the step ending at crossing ``k + 1``."""
-    x = np.asarray(course.steps["x_world"].values, dtype=np.float64)
-    t = np.asarray(course.steps["t"].values, dtype=np.float64)
+    n = _walked(course)
+    x = np.asarray(course.steps["x_world"].values[:n], dtype=np.float64)
+    t = np.asarray(course.steps["t"].values[:n], dtype=np.float64)
     return np.diff(x) / np.diff(t)
 
 
@@ -207,7 +214,7 @@ def speed_error(course: Any, goals: Sequence[tuple[int, Goal]], settle: int = SE
 def steps_to_gait(course: Any, section_names: Sequence[str], tol: float = ON_GAIT) -> int | None:
     """The first crossing ``k`` after which every step moves the section state by less than
     ``tol`` (max norm) to the end of the run; None when the last step still moves more."""
-    ds = course.steps
+    ds = course.steps.isel(step=slice(0, _walked(course)))
     Z = np.stack([np.asarray(ds[n].values, dtype=np.float64) for n in section_names], axis=1)
     if len(Z) < 3:
         return None

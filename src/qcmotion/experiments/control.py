@@ -1,0 +1,194 @@
+"""Report §4.2 (phase-plane colouring), §3.2.5-3.2.6 and chapter 5 step 3: a repertoire
+of parameter sets and a controller that switches between them at heel strikes so that the
+state lies in the basin of the gait wanted -- measured on courses against the best fixed
+parameter set of the same repertoire (``qcm control``, :mod:`qcmotion.control`).
+
+Claims (one per scenario of :mod:`qcmotion.control.scenarios`, the default repertoire of
+``walker-cpg``): ``terrain`` (every fixed set falls somewhere on the course, the controller
+walks it whole), ``push`` (the controller survives strictly larger hip impulses than the
+best fixed set, forward and backward), ``speed`` (three goal speeds tracked within 5 %
+from three steps after each change) and ``start`` (from rest to a gait). The mean
+first-passage time on rough terrain is measured by :mod:`qcmotion.control.metastability`.
+
+Example:
+    >>> [e.key for e in EXPERIMENTS]
+    ['control']
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from qcmotion.experiments.base import Context, Experiment, Result
+from qcmotion.experiments.figures import CYCLE, KIND_COLOR, RUNS, figure
+
+__all__ = ["EXPERIMENTS"]
+
+CONTROLLER = KIND_COLOR["center"]
+
+
+def _terrain(res: Result, m, rep) -> None:
+    from qcmotion.control.compare import score
+    from qcmotion.control.scenarios import GoalSchedule, default_setting, fixed_sets, run_setting
+
+    s = default_setting("terrain", m)
+    sec = tuple(m.section.free)
+    fixed = []
+    for ctl in fixed_sets(rep):
+        c = run_setting(m, s, ctl)
+        fig, ok = score("terrain", c, s, sec)
+        fixed.append((ctl, c, fig, ok))
+    c_ctl = run_setting(m, s, {}, GoalSchedule(rep, s.goals))
+    fig_c, ok_c = score("terrain", c_ctl, s, sec)
+    with figure(res, "control_terrain", "§4.2 (no figure in the report): the terrain "
+                "course (ground profile, top) and the distance each run walked before "
+                "falling: every fixed parameter set of the repertoire, and the qualitative "
+                "controller.", "Terrain course: fixed sets vs the controller", n=2,
+                width=5.4, height=3.6) as (_, axes):
+        x = np.linspace(-0.2, float(s.terrain.xs[-1]) + 1.0, 400)
+        axes[0].plot(x, s.terrain.height(x), color="0.3", lw=1.2, label="ground")
+        for j, (ctl, c, _fig, ok) in enumerate(fixed):
+            xf = float(c.distance)
+            axes[0].plot([xf], [float(s.terrain.height(xf))], "x", color=RUNS[j % 8],
+                         label=f"{_short(ctl)} falls" if not ok else _short(ctl))
+        axes[0].set_xlabel("x [m]")
+        axes[0].set_ylabel("ground height [m]")
+        names = [_short(ctl) for ctl, *_ in fixed] + ["controller"]
+        vals = [float(fig) for *_, fig, _ in fixed] + [float(fig_c)]
+        cols = [RUNS[j % 8] for j in range(len(fixed))] + [CONTROLLER]
+        axes[1].barh(np.arange(len(vals)), vals, color=cols)
+        axes[1].axvline(float(s.terrain.xs[-1]), color="0.3", ls="--", lw=0.8,
+                        label="last vertex")
+        axes[1].set_yticks(np.arange(len(vals)), names, fontsize=7)
+        axes[1].set_xlabel("distance walked [m]")
+    all_fall = all(not ok for *_, ok in fixed)
+    res.check("4.2-terrain", all_fall and ok_c, "control_terrain",
+              terrain=str(s.terrain.xs) + " / " + str(s.terrain.slopes),
+              fixed_sets=[{"params": ctl, "distance_m": fig, "walked_whole": ok,
+                           "failure": c.failure, "steps": int(c.n_steps)}
+                          for ctl, c, fig, ok in fixed],
+              controller={"distance_m": fig_c, "walked_whole": ok_c,
+                          "failure": c_ctl.failure, "steps": int(c_ctl.n_steps),
+                          "switches": _switches(c_ctl)},
+              every_fixed_set_falls=all_fall)
+
+
+def _short(ctl) -> str:
+    return ", ".join(f"{k.split('.')[-1]} {v:g}" for k, v in ctl.items())
+
+
+def _switches(course) -> int:
+    ds = course.steps
+    return int(np.count_nonzero(ds["switched"].values)) if "switched" in ds else 0
+
+
+def _push(res: Result, m, rep) -> None:
+    from qcmotion.control.compare import compare
+    from qcmotion.control.scenarios import default_setting
+
+    out = compare(m, rep, "push", default_setting("push", m))
+    fc, fb = out["figure_of_merit"], out["baseline"]["figure_of_merit"]
+    with figure(res, "control_push", "§4.2 (no figure in the report): the largest "
+                "horizontal hip impulse survived (20 steps after it) forward and backward, "
+                "by bisection: the best fixed parameter set and the qualitative "
+                "controller started on that set's gait.", "Pushes: best fixed set vs the "
+                "controller", n=1, width=5.4, height=3.6) as (_, (ax,)):
+        xs = np.arange(2)
+        ax.bar(xs - 0.2, [fb["forward"], fb["backward"]], 0.4, color=CYCLE,
+               label="best fixed set")
+        ax.bar(xs + 0.2, [fc["forward"], fc["backward"]], 0.4, color=CONTROLLER,
+               label="controller")
+        ax.set_xticks(xs, ["forward", "backward"])
+        ax.set_ylabel("largest impulse survived [N s]")
+    ok = fc["forward"] > fb["forward"] and fc["backward"] > fb["backward"]
+    res.check("4.2-push", ok, "control_push", controller_N_s=fc, best_fixed_N_s=fb,
+              best_fixed_params=out["baseline"]["params_per_step"][0]
+              if out["baseline"]["params_per_step"] else None,
+              demo_push_controller_survives=out["success"],
+              demo_push_best_fixed_survives=out["baseline"]["success"])
+
+
+def _speed(res: Result, m, rep) -> None:
+    from qcmotion.control.compare import SPEED_TOL, score
+    from qcmotion.control.scenarios import (
+        SETTLE,
+        GoalSchedule,
+        default_setting,
+        run_setting,
+        speeds,
+    )
+
+    s = default_setting("speed", m)
+    c = run_setting(m, s, {}, GoalSchedule(rep, s.goals))
+    err, ok = score("speed", c, s, tuple(m.section.free))
+    v = speeds(c)
+    with figure(res, "control_speed", "§6.2 / §4.2 (no figure in the report): the speed "
+                "of each step under the qualitative controller as the goal speed changes; "
+                f"the error counts from {SETTLE} steps after each change.", "Speed goals",
+                n=1, width=6.0, height=3.6) as (_, (ax,)):
+        ax.plot(np.arange(1, len(v) + 1), v, "o-", ms=3, color=CONTROLLER, label="walked")
+        goal = np.zeros(s.steps)
+        for k, g in s.goals:
+            goal[k:] = g.value
+        ax.step(np.arange(1, s.steps + 1), goal, where="post", color="0.3", ls="--",
+                label="goal")
+        ax.set_xlabel("step")
+        ax.set_ylabel("speed [m/s]")
+    res.check("4.2-speed", ok, "control_speed", largest_error=err, tolerance=SPEED_TOL,
+              goals_m_s=[[k, g.value] for k, g in s.goals], settle_steps=SETTLE,
+              speeds_m_s=v.tolist(), failure=c.failure, switches=_switches(c))
+
+
+def _start(res: Result, m, rep) -> None:
+    from qcmotion.control.compare import compare
+    from qcmotion.control.scenarios import default_setting
+
+    out = compare(m, rep, "start", default_setting("start", m))
+    res.check("4.2-start", out["success"], None, controller_steps_to_gait=out[
+        "figure_of_merit"], controller_failure=out["failure"],
+        best_fixed_steps_to_gait=out["baseline"]["figure_of_merit"],
+        best_fixed_failure=out["baseline"]["failure"],
+        rest_state="upright, legs together, velocities 0, oscillator at rest but x1 = 0.1")
+
+
+def _run_control(ctx: Context) -> Result:
+    from qcmotion.control.repertoire import default_repertoire
+
+    res = Result()
+    m = ctx.model("walker-cpg")
+    rep = default_repertoire(m, progress=False)
+    for part in (_terrain, _push, _speed, _start):
+        part(res, m, rep)
+    return res
+
+
+EXPERIMENTS = (
+    Experiment("4.2", "control", "Phase-plane colouring: the controller on courses",
+               _run_control, {
+                   "4.2-terrain": (
+                       "For one state q, under different control parameters, it belongs "
+                       "to different regions P1, P2, P3. The motion control system just "
+                       "picks one and set corresponding parameters for neural oscillator.",
+                       "On a terrain course (flat, uphill -0.02 rad, flat, downhill 0.04 "
+                       "rad, flat) every fixed parameter set of the repertoire falls, and "
+                       "the controller, switching sets at heel strikes by basin "
+                       "membership, walks it whole."),
+                   "4.2-push": (
+                       "Change the coverage of the attractors basins for tolerance of "
+                       "motion.",
+                       "The controller survives strictly larger hip impulses than the best "
+                       "fixed set of the repertoire, forward and backward (bisection, 20 "
+                       "steps after the push)."),
+                   "4.2-speed": (
+                       "motion purpose is achieved by adjusting the positions of the "
+                       "equilibria or changing the shape of attractors. This can be "
+                       "achieved by changing the system's parameters.",
+                       "A schedule of three goal speeds is tracked within 5 % from three "
+                       "steps after each change."),
+                   "4.2-start": (
+                       "Besides maintaining motion, CMS also needed a mechanism to shift "
+                       "motion pattern.",
+                       "From rest (upright, velocities zero) the controller reaches a gait "
+                       "(section states settle to 1e-3) without falling."),
+               }),
+)
