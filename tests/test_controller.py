@@ -173,3 +173,15 @@ def test_a_state_outside_the_basin_samples_is_not_classified():
     assert c(state(2.1, gain=1.0)) == {"gain": 0.0}            # inside: direct
     assert c(state(3.0, gain=1.0)) is None                     # the label would hold ...
     assert c.decisions[-1].reason == "outside"                 # ... but is not trusted
+
+
+def test_survive_prefers_the_largest_basin():
+    # set 1 converges faster (|mu| 0.3) but set 0's basin is larger: survive -> set 0;
+    # without basin fractions the multiplier decides
+    sets = [(0.0, 0.0, 0.3, 0.8, (0.0, 9.0)), (0.0, 1.0, 0.3, 0.3, (0.0, 9.0))]
+    rep = FakeRep(sets)
+    assert QualitativeController(rep, "survive").target({"slope": 0.0}) == 1
+    rep.basin_fractions = lambda: np.array([[0.6, 0.4], [0.2, 0.8]])
+    assert QualitativeController(rep, "survive").target({"slope": 0.0}) == 0
+    assert Goal.parse("survive").cost({"basin_fraction": 0.6, "max_multiplier": 0.9}) == \
+        pytest.approx(0.4)

@@ -19,7 +19,7 @@ import numpy as np
 
 from qcmotion.control.scenarios import (
     PUSH_AFTER,
-    PUSH_STEP,
+    PUSH_BACK_PHASE,
     GoalSchedule,
     Outcome,
     Setting,
@@ -72,9 +72,9 @@ def score(name: str, course: Any, setting: Setting, section: tuple[str, ...]) ->
 
 
 def _gait_start(system: Any, rep: Any, control: Mapping[str, float],
-                params: Mapping[str, float]) -> np.ndarray | None:
-    """The full state on the stable gait of the set with these control values in the
-    environment nearest ``params`` (None when that set has none)."""
+                params: Mapping[str, float]) -> tuple[np.ndarray, float] | None:
+    """``(full state, period)`` of the stable gait of the set with these control values in
+    the environment nearest ``params`` (None when that set has none)."""
     env = {n: float(params.get(n, system.param_dict().get(n, 0.0))) for n in rep.environment}
     best, pick = math.inf, None
     for i in range(rep.n_sets):
@@ -90,7 +90,8 @@ def _gait_start(system: Any, rep: Any, control: Mapping[str, float],
     if not gaits:
         return None
     pv = system.param_vector(dict(params, **control))
-    return np.asarray(system.section.lift(np.asarray(gaits[0].z), pv), dtype=np.float64)
+    y = np.asarray(system.section.lift(np.asarray(gaits[0].z), pv), dtype=np.float64)
+    return y, float(gaits[0].features["period"])
 
 
 def largest_push(survives: Callable[[float], bool], tol: float = PUSH_TOL,
@@ -123,11 +124,12 @@ def _push_runner(system: Any, rep: Any, setting: Setting, params: Mapping[str, f
     ``control`` with its parameters, under the controller of ``goals`` when given."""
     from qcmotion.core.course import Push
 
-    x0 = _gait_start(system, rep, control, params)
+    x0, period = _gait_start(system, rep, control, params)
 
     def run(px: float) -> Any:
-        pushes = (Push(px=float(px), py=0.0, step=PUSH_STEP),)
-        s = replace(setting, pushes=pushes, steps=PUSH_STEP + PUSH_AFTER)
+        when = {"step": 0} if px >= 0 else {"t": PUSH_BACK_PHASE * period}
+        pushes = (Push(px=float(px), py=0.0, **when),)
+        s = replace(setting, pushes=pushes, steps=1 + PUSH_AFTER)
         ctl = GoalSchedule(rep, goals) if goals is not None else None
         return run_setting(system, s, dict(params, **control), ctl, x0=x0)
 
@@ -138,7 +140,7 @@ def _push_figure(run: Callable[[float], Any]) -> dict[str, float]:
     """The largest pushes survived forward and backward (bisection)."""
     def ok(px: float) -> bool:
         c = run(px)
-        return c.failure is None and int(c.n_steps) >= PUSH_STEP + PUSH_AFTER
+        return c.failure is None and int(c.n_steps) >= 1 + PUSH_AFTER
 
     return {"forward": largest_push(ok), "backward": largest_push(lambda p: ok(-p))}
 
@@ -222,6 +224,6 @@ def _compare_push(system, rep, setting, params, fixed, start) -> dict:
     out = []
     for fig, run, ctl in ((fig_m, run_m, ctl_m), (fig_b, run_b, ctl_b)):
         c = run(demo)
-        ok = c.failure is None and int(c.n_steps) >= PUSH_STEP + PUSH_AFTER
+        ok = c.failure is None and int(c.n_steps) >= 1 + PUSH_AFTER
         out.append(outcome(c, _names(rep), dict(start, **ctl), fig, ok))
     return dict(out[0].to_json(), baseline=out[1].to_json())

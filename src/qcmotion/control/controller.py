@@ -93,8 +93,11 @@ class Goal:
     """A target on attractor features; lower :meth:`cost` serves it better.
 
     Arguments:
-        kind: ``speed`` (the gait whose speed is nearest ``value``), ``survive`` (the most
-            stable gait: smallest max |Floquet multiplier|), ``slowest`` (smallest speed) or
+        kind: ``speed`` (the gait whose speed is nearest ``value``), ``survive`` (the gait
+            with the largest basin: feature ``basin_fraction``, the share of the
+            repertoire's basin samples that go to it -- the report's "coverage of the
+            attractors basins for tolerance of motion"; without it the smallest max
+            |Floquet multiplier|), ``slowest`` (smallest speed) or
             ``stop`` (a standing attractor, speed below :data:`REST_SPEED`).
         value: the speed in m/s for ``speed``, else None.
     """
@@ -135,7 +138,8 @@ class Goal:
             return speed
         if self.kind == "stop":
             return speed if speed < REST_SPEED else math.inf
-        return _feature(features, "max_multiplier")  # survive
+        bf = _feature(features, "basin_fraction")  # survive
+        return 1.0 - bf if math.isfinite(bf) else _feature(features, "max_multiplier")
 
     def __str__(self) -> str:
         return f"speed={self.value:g}" if self.kind == "speed" else self.kind
@@ -225,7 +229,8 @@ class QualitativeController:
         self.env_names = tuple(rep.environment)
         self.control = tuple(rep.control)
         self._params = [dict(rep.params(i)) for i in range(rep.n_sets)]
-        self._scores = [self._set_scores(i) for i in range(rep.n_sets)]
+        fr = rep.basin_fractions() if hasattr(rep, "basin_fractions") else None
+        self._scores = [self._set_scores(i, fr) for i in range(rep.n_sets)]
         self._check_goal()
         self._groups: dict[tuple[float, ...], list[int]] = {}
         for i, p in enumerate(self._params):
@@ -239,10 +244,16 @@ class QualitativeController:
         self._last: tuple[int, int, float] | None = None
 
     # ---------------------------------------------------------------- setup
-    def _set_scores(self, i: int) -> list[float]:
-        """Goal cost of each attractor of set ``i`` (inf for unstable ones)."""
-        return [self.goal.cost(a.features) if a.stable else math.inf
-                for a in self.rep.attractors(i)]
+    def _set_scores(self, i: int, fractions: np.ndarray | None) -> list[float]:
+        """Goal cost of each attractor of set ``i`` (inf for unstable ones); the
+        repertoire's basin fractions join the features as ``basin_fraction``."""
+        out = []
+        for j, a in enumerate(self.rep.attractors(i)):
+            f = dict(a.features)
+            if fractions is not None:
+                f["basin_fraction"] = float(fractions[i, j])
+            out.append(self.goal.cost(f) if a.stable else math.inf)
+        return out
 
     def _check_goal(self) -> None:
         best = min((min(s, default=math.inf) for s in self._scores), default=math.inf)

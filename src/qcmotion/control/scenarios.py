@@ -8,13 +8,16 @@ Scenarios (courses measured in ``docs/control.md``):
     The polyline :data:`TERRAIN` (flat, uphill -0.02 rad, flat, downhill 0.04 rad, flat),
     goal ``survive``. Figure of merit: distance walked (m).
 ``push``
-    Flat ground; a horizontal hip impulse at crossing :data:`PUSH_STEP` (the start state,
-    just after a heel strike), then :data:`PUSH_AFTER` steps. Each fixed set is pushed on
-    its own gait; the controller on the best fixed set's gait, with its parameters, and
-    may switch at the crossing of the push. The largest impulse survived forward and
-    backward is found by bisection (:func:`~qcmotion.control.compare.largest_push`).
-    Figure of merit: ``{"forward": N s, "backward": N s}``; the best fixed set has the
-    largest sum.
+    Flat ground; a horizontal hip impulse, then :data:`PUSH_AFTER` more steps. The ground
+    can push but not pull: a horizontal impulse on the hip loads the stance leg along its
+    axis, so it is applied where it compresses the leg -- forward at the heel strike that
+    starts the run (the stance leg leaning forward, crossing 0: the controller sees the
+    pushed state at once), backward late in the first step (:data:`PUSH_BACK_PHASE` of the
+    start gait's period, the hip ahead of the foot: the controller sees it at the next
+    heel strike). Each fixed set is pushed on its own gait; the controller on the best
+    fixed set's gait, with its parameters. The largest impulse survived each way is found
+    by bisection (:func:`~qcmotion.control.compare.largest_push`). Figure of merit:
+    ``{"forward": N s, "backward": N s}``; the best fixed set has the largest sum.
 ``speed``
     Flat ground, goal speeds :data:`SPEEDS` switched at given crossings. Figure of merit:
     the largest relative speed error from three steps after each change to the next.
@@ -43,7 +46,7 @@ from qcmotion.core.system import InputError
 
 __all__ = ["SCENARIOS", "TERRAIN", "SPEEDS", "Setting", "Outcome", "GoalSchedule",
            "default_setting", "fixed_sets", "run_setting", "outcome", "rest_state",
-           "steps_to_gait", "speed_error", "ON_GAIT", "PUSH_STEP", "PUSH_AFTER"]
+           "steps_to_gait", "speed_error", "ON_GAIT", "PUSH_BACK_PHASE", "PUSH_AFTER"]
 
 SCENARIOS = ("terrain", "push", "rough", "speed", "start")
 #: The terrain course (x: slope; docs/control.md).
@@ -52,12 +55,13 @@ TERRAIN = "0:0,0.8:-0.02,1.8:0,2.4:0.04,5.5:0"
 SPEEDS = ((0, 0.32), (12, 0.37), (24, 0.34))
 #: Steps tracked after a goal change before the speed error counts.
 SETTLE = 3
-#: The crossing at which the push scenario pushes, and the steps walked after it.
-PUSH_STEP, PUSH_AFTER = 0, 20
+#: When the push scenario pushes backward (fraction of the start gait's period; forward
+#: pushes come at crossing 0) and the steps walked after the step of the push.
+PUSH_BACK_PHASE, PUSH_AFTER = 0.8, 20
 #: "On a gait": consecutive section states closer than this (max norm).
 ON_GAIT = 1e-3
 #: Default steps per scenario.
-STEPS = {"terrain": 45, "push": PUSH_STEP + PUSH_AFTER, "speed": 36, "start": 40,
+STEPS = {"terrain": 45, "push": 1 + PUSH_AFTER, "speed": 36, "start": 40,
          "rough": 100}
 
 
