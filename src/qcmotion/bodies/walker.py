@@ -73,29 +73,15 @@ from qcmotion.bodies.walker_source import (
     FAIL_SINGULAR_SWING,
     FAIL_TENSION,
     FAILURES,
+    terrain_params,
     walker_source,
 )
 from qcmotion.core.system import Guard, GuardSection, HybridSystem, InputError, Param
 
-__all__ = [
-    "WalkerSystem",
-    "walker",
-    "walker_cpg",
-    "walker_with_hip_mass",
-    "build_walker",
-    "walker_params",
-    "PER_LEG",
-    "COMPASS_GAIT",
-    "COMPASS_Z0",
-    "FAIL_FELL",
-    "FAIL_HIP",
-    "FAIL_TENSION",
-    "FAIL_NO_LIFTOFF",
-    "FAIL_SINGULAR_IMPACT",
-    "FAIL_SINGULAR_SWING",
-    "leg_params",
-    "trailing_angle",
-]
+__all__ = ["WalkerSystem", "walker", "walker_cpg", "walker_with_hip_mass", "build_walker",
+           "walker_params", "PER_LEG", "COMPASS_GAIT", "COMPASS_Z0", "FAIL_FELL", "FAIL_HIP",
+           "FAIL_TENSION", "FAIL_NO_LIFTOFF", "FAIL_SINGULAR_IMPACT", "FAIL_SINGULAR_SWING",
+           "leg_params", "trailing_angle"]
 
 #: Per-leg parameters: (name, default, lo, lo_open, unit, doc, body symbol stem).
 PER_LEG = (
@@ -175,7 +161,7 @@ def walker_params(slope: float, hip_mass: float = 0.0) -> list[Param]:
     out.append(Param("gravity", 9.81, lo=0.0, lo_open=True, unit="m/s^2", doc="gravity g"))
     out.append(Param("slope", slope, lo=-math.pi / 2, hi=math.pi / 2, lo_open=True,
                      hi_open=True, unit="rad", doc="slope angle, > 0 downhill"))
-    return out
+    return out + terrain_params()
 
 
 def _leg_name(values: Mapping[str, float], stem: str, side: str) -> str:

@@ -4,7 +4,7 @@ The text is ``generate(compass_body())`` (the TMT swing / impact / contact funct
 then a header generated here (scratch layout, parameter indices, failure codes, and the
 variant functions ``_legs``, ``_inputs``, ``_osc``, ``_kinks``, ``_on_strike``), then the
 static glue of ``_walker_template.py`` (``rhs``, ``guard``, ``reset``, ``check``,
-``walker_info``). Variants:
+``walker_info``, ``walker_push``). Variants:
 
 * ``passive``: no hip torque (report §5.2.1-5.2.2);
 * ``cpg``: Matsuoka oscillator states 7..10, hip torque ``U = [0, 0, 1, -1] H_out y_out``
@@ -25,14 +25,16 @@ Example:
 from __future__ import annotations
 
 import hashlib
+import math
 from pathlib import Path
 
 from qcmotion.bodies.linkages import COMPASS_PARAMS, compass_body
 from qcmotion.bodies.tmt import cached_source, generate
+from qcmotion.core.system import Param
 
 __all__ = ["walker_source", "FAILURES", "FAIL_FELL", "FAIL_HIP", "FAIL_TENSION",
            "FAIL_NO_LIFTOFF", "FAIL_SINGULAR_IMPACT", "FAIL_SINGULAR_SWING", "VARIANTS",
-           "PD_HARMONICS"]
+           "PD_HARMONICS", "TERRAIN_PARAMS", "terrain_params"]
 
 FAIL_FELL = 10
 FAIL_HIP = 11
@@ -48,6 +50,24 @@ VARIANTS = ("passive", "cpg", "pd")
 #: Harmonics of the PD variant's reference (parameters ``pd.a0``, ``pd.a1``, ``pd.b1``, ...).
 PD_HARMONICS = 7
 
+#: Run-time terrain parameters (contiguous, in this order; set by the course driver).
+TERRAIN_PARAMS = tuple(f"terrain.{c}{i}" for i in range(4) for c in ("x", "d"))
+
+def terrain_params() -> list[Param]:
+    """The terrain around the stance foot (set by the course driver every step; defaults:
+    no vertex, the plane). See ``_walker_template.py`` and docs/courses.md."""
+    out = []
+    for i in range(4):
+        where = ("signed distance along the stance line from the frame origin to the vertex "
+                 "behind" if i == 0 else f"arc length from the frame origin to vertex {i} ahead")
+        out.append(Param(f"terrain.x{i}", 100.0 * (i if i else -1), unit="m",
+                         doc=where + " (set by the course driver)"))
+        out.append(Param(f"terrain.d{i}", 0.0, lo=-math.pi / 2, hi=math.pi / 2, lo_open=True,
+                         hi_open=True, unit="rad",
+                         doc=f"slope change at vertex {i} (> 0 steeper downhill; 0 = none)"))
+    return out
+
+
 _NK = len(COMPASS_PARAMS)
 #: per-leg parameter stems in the order of a leg's entries in the body vector ``k``
 _LEG_STEMS = ("leg_mass", "leg_inertia", "com", "com_offset", "leg_length", "foot_radius")
@@ -61,7 +81,7 @@ def _layout() -> dict[str, int]:
     o_q = _NK
     lay = {"NK": _NK, "O_Q": o_q, "O_QD": o_q + 4, "O_REF": o_q + 8, "O_U": o_q + 9,
            "O_QDD": o_q + 13, "O_LAM": o_q + 17, "O_OUT": o_q + 19, "O_D": o_q + 21,
-           "O_H": o_q + 29, "O_QDP": o_q + 31, "O_A": o_q + 35}
+           "O_H": o_q + 29, "O_QDP": o_q + 31, "O_SEG": o_q + 35, "O_A": o_q + 38}
     lay["NBUF"] = lay["O_A"] + compass_body().scratch
     return lay
 
@@ -199,7 +219,11 @@ def _variant(names: tuple[str, ...], variant: str) -> str:
 def _header(names: tuple[str, ...], variant: str) -> str:
     idx = {n: i for i, n in enumerate(names)}
     consts = dict(_layout())
-    consts.update({"I_MH": idx["hip_mass"], "I_G": idx["gravity"], "I_SLOPE": idx["slope"]})
+    consts.update({"I_MH": idx["hip_mass"], "I_G": idx["gravity"], "I_SLOPE": idx["slope"],
+                   "I_TER": idx["terrain.x0"]})
+    ter = [idx[n] for n in TERRAIN_PARAMS]
+    if ter != list(range(ter[0], ter[0] + len(ter))):
+        raise ValueError(f"terrain parameters must be contiguous in {TERRAIN_PARAMS} order")
     consts.update({f"FAIL_{k}": v for k, v in (
         ("FELL", FAIL_FELL), ("HIP", FAIL_HIP), ("TENSION", FAIL_TENSION),
         ("NO_LIFTOFF", FAIL_NO_LIFTOFF), ("SINGULAR_IMPACT", FAIL_SINGULAR_IMPACT),
