@@ -28,7 +28,9 @@ Fields:
     state the model cannot start from (a ball below its ground).
 
 Methods (override for a legged body): ``is_legged``, ``per_leg``, ``is_symmetric``,
-``validate_state``, ``gait_features``, ``frames``.
+``validate_state``, ``gait_features``, ``frames``; the course hooks (used by
+:func:`qcmotion.core.course.run_course`): ``apply_push``, ``course_frame``,
+``course_params``, ``course_advance``, ``course_position``, ``course_hip``.
 
 Example:
     >>> from qcmotion.models import get_model
@@ -48,6 +50,8 @@ import numpy as np
 from qcmotion.core.system import HybridSystem, InputError
 
 __all__ = ["BodySystem", "body_of", "as_body"]
+
+_PUSHABLE = "the walker models (walker, walker-cpg, walker-pd)"
 
 
 @dataclass(frozen=True)
@@ -163,6 +167,37 @@ class BodySystem(HybridSystem):
         """
         raise InputError(f"model '{self.name}' is not a legged body; frames need a walker")
 
+    # ------------------------------------------------ courses (legged bodies)
+    def apply_push(self, y: np.ndarray, p: np.ndarray, px: float,
+                   py: float) -> tuple[np.ndarray, dict]:
+        """Impulse ``(px, py)`` (N s, world frame) on the hip (legged bodies; see
+        :class:`qcmotion.bodies.walker_course.WalkerCourse`); here: InputError."""
+        raise InputError(f"--push: model '{self.name}' has no hip to push; pushes apply "
+                         f"to {_PUSHABLE}")
+
+    def course_frame(self, terrain):
+        """Stance frame of the start on ``terrain`` (legged bodies); here: InputError."""
+        raise InputError(f"--terrain: model '{self.name}' stands on no ground; terrain "
+                         f"applies to {_PUSHABLE}")
+
+    def course_params(self, terrain, frame) -> dict[str, float]:
+        """Parameters of a step in ``frame`` (legged bodies): none here."""
+        return {}
+
+    def course_advance(self, terrain, frame, values, y_pre, y_post):
+        """The frame after a section crossing (legged bodies): unchanged here."""
+        return frame
+
+    def course_position(self, frame, y: np.ndarray,
+                        values: Mapping[str, float]) -> tuple[float, float]:
+        """World position of the contact along the ground: (0, 0) without one."""
+        return 0.0, 0.0
+
+    def course_hip(self, frame, rows: np.ndarray, values: Mapping[str, float]):
+        """World positions ``(x, y)`` of the hip for state rows: None without a hip."""
+        return None
+
+
 
 def _system_fields(system: HybridSystem) -> dict[str, object]:
     return {f.name: getattr(system, f.name) for f in fields(HybridSystem) if f.init}
@@ -192,3 +227,4 @@ def body_of(system: HybridSystem) -> BodySystem:
         A :class:`BodySystem`.
     """
     return system if isinstance(system, BodySystem) else as_body(system)
+

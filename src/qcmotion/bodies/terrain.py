@@ -169,3 +169,25 @@ class Terrain:
     def describe(self) -> str:
         """The ``--terrain`` string of this terrain."""
         return ",".join(f"{x:g}:{s:g}" for x, s in zip(self.xs, self.slopes, strict=True))
+
+
+@dataclass(frozen=True)
+class CourseFrame:
+    """The frame of the segment under a walker's stance foot during one step.
+
+    Arguments:
+        ox, oy: its origin in the world (a point of the segment's line, m).
+        slope: the segment's slope (rad, > 0 downhill).
+        segment: the segment's index in :attr:`Terrain.slopes`.
+    """
+
+    ox: float
+    oy: float
+    slope: float
+    segment: int
+
+    def to_world(self, x, y):
+        """World coordinates of frame coordinates (x along the line, y along its normal)."""
+        c, s = math.cos(self.slope), math.sin(self.slope)
+        return self.ox + c * np.asarray(x) + s * np.asarray(y), \
+            self.oy - s * np.asarray(x) + c * np.asarray(y)

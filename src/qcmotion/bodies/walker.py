@@ -65,6 +65,7 @@ import numpy as np
 
 from qcmotion.bodies import walker_geometry as geo
 from qcmotion.bodies.body import BodySystem
+from qcmotion.bodies.walker_course import WalkerCourse
 from qcmotion.bodies.walker_source import (
     FAIL_FELL,
     FAIL_HIP,
@@ -100,10 +101,11 @@ _PER_LEG_NAMES = tuple(e[0] for e in PER_LEG)
 PASSIVE_SLOPE = 0.05
 
 
-class WalkerSystem(BodySystem):
+class WalkerSystem(WalkerCourse, BodySystem):
     """A legged :class:`~qcmotion.bodies.body.BodySystem`: the two-leg walker.
 
-    Its shared per-leg parameter names set both legs (:meth:`param_dict`).
+    Its shared per-leg parameter names set both legs (:meth:`param_dict`); its course
+    hooks (pushes, terrain) are :class:`~qcmotion.bodies.walker_course.WalkerCourse`.
     """
 
     @property

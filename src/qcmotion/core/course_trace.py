@@ -1,0 +1,81 @@
+"""The trajectory of a course (:func:`qcmotion.core.course.run_course`): its kernel calls'
+grids and events merged per call, concatenated over the steps, in absolute time.
+
+Example:
+    >>> from qcmotion.models import get_model
+    >>> project, free = section_projector(get_model("ball"))
+    >>> free
+    ('dx',)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from qcmotion.core.system import GuardSection, HybridSystem
+
+__all__ = ["Trace", "section_projector"]
+
+
+def section_projector(system: HybridSystem):
+    """``(project(y) -> z, free names)`` of the model's section."""
+    sec = system.section
+    if isinstance(sec, GuardSection):
+        return (lambda y: np.asarray(sec.project(y), dtype=np.float64)), tuple(sec.free)
+    idx = sec.free_indices(system.n_states)
+    return (lambda y: np.asarray(y, dtype=np.float64)[idx].copy()), tuple(
+        system.states[i] for i in idx)
+
+
+class Trace:
+    """Collects the rows of each kernel call (see the module docstring)."""
+
+    def __init__(self, system: HybridSystem):
+        self.system = system
+        self.parts: list[tuple] = []
+
+    def add(self, out: tuple, t_start: float, values: dict, frame) -> None:
+        """One kernel call's ``simulate_arrays`` result ``out``, its step starting at
+        absolute time ``t_start``, run with ``values`` in the course frame ``frame``."""
+        t, y, ev_t, ev_k, ev_pre, ev_post, status, t_stop, y_stop = out
+        times = np.concatenate([t, ev_t, ev_t, [t_stop]])
+        rows = np.concatenate([y, ev_pre, ev_post, y_stop[None, :]], axis=0)
+        kind = np.concatenate([np.zeros(len(t)), np.ones(len(ev_t)), 2 * np.ones(len(ev_t)),
+                               [3]]).astype(np.int8)
+        order = np.lexsort((kind, times))
+        times, rows, kind = times[order], rows[order], kind[order]
+        self.parts.append((times + t_start, rows, kind, dict(values), frame))
+
+    def dataset(self, values: dict):
+        """The ``xarray.Dataset`` over ``time`` (states, outputs, ``is_event``, the hip's
+        world ``x_world``/``y_world`` and the frame ``frame_x``/``frame_y``/
+        ``frame_slope`` where the body has them, ``step``: the kernel call's index)."""
+        import xarray as xr
+
+        sys_ = self.system
+        times = np.concatenate([p[0] for p in self.parts])
+        rows = np.concatenate([p[1] for p in self.parts], axis=0)
+        kind = np.concatenate([p[2] for p in self.parts])
+        data = {s: ("time", rows[:, i], {"units": sys_.state_units.get(s, "1")})
+                for i, s in enumerate(sys_.states)}
+        for name, fn in sys_.outputs.items():
+            data[name] = ("time", np.concatenate(
+                [np.asarray(fn(p[1], p[3]), dtype=np.float64) for p in self.parts]))
+        data["is_event"] = ("time", (kind == 1) | (kind == 2))
+        data["call"] = ("time", np.concatenate([np.full(len(p[0]), i)
+                                                for i, p in enumerate(self.parts)]))
+        hips = [sys_.course_hip(p[4], p[1], p[3]) if hasattr(sys_, "course_hip") else None
+                for p in self.parts]
+        if all(h is not None for h in hips):
+            data["x_world"] = ("time", np.concatenate([h[0] for h in hips]), {"units": "m"})
+            data["y_world"] = ("time", np.concatenate([h[1] for h in hips]), {"units": "m"})
+            fr = [(p[4].ox, p[4].oy, p[4].slope) if p[4] is not None
+                  else (0.0, 0.0, p[3].get("slope", 0.0)) for p in self.parts]
+            for j, name in enumerate(("frame_x", "frame_y", "frame_slope")):
+                data[name] = ("time", np.concatenate([np.full(len(p[0]), f[j])
+                                                      for p, f in zip(self.parts, fr,
+                                                                      strict=True)]))
+        attrs = {"model": sys_.name, "n_events": int(np.sum(kind == 1))}
+        for k_, v in values.items():
+            attrs[f"param:{k_}"] = v
+        return xr.Dataset(data, coords={"time": ("time", times, {"units": "s"})}, attrs=attrs)
