@@ -317,3 +317,55 @@ def test_bad_schedule_and_push_strings():
         run_course(get_model("walker"), terrain=Terrain.flat(0.05),
                    schedule=Schedule.parse(["step=1,slope=0.1"]))
 
+
+
+def test_rolling_stance_foot_crossing_a_vertex_keeps_its_line():
+    """The stance foot rolls past a vertex 1 cm ahead of its contact (slope change 0.05):
+    until the heel strike the step is the plane's (the stance dynamics never see the
+    vertex), its contact stays on the line it struck, so at the heel strike it stands
+    (roll distance past the vertex) x sin(change) off the true ground -- the documented
+    bound roll x |change|; the heel strike itself lands on the new segment."""
+    m = get_model("walker-cpg")
+    d, xv = 0.05, 0.01
+    flat = run_course(m, steps=1, terrain=Terrain.flat(0.0), trajectory=True)
+    vert = run_course(m, steps=1, terrain=Terrain.parse(f"0:0,{xv}:{d}"), trajectory=True)
+    assert vert.status == flat.status == "ok"
+    tf, tv = flat.trajectory, vert.trajectory
+    t_hs = min(float(tf.time.values[-1]), float(tv.time.values[-1]))
+    keep_f, keep_v = tf.time.values < t_hs - 1e-9, tv.time.values < t_hs - 1e-9
+    n = min(int(keep_f.sum()), int(keep_v.sum()))
+    for s in m.states:
+        assert np.array_equal(tf[s].values[:n], tv[s].values[:n]), s
+    ev = np.nonzero(tv.is_event.values)[0]
+    pre = {s: float(tv[s].values[ev[0]]) for s in m.states}
+    contact = pre["x_foot"] - 0.1 * pre["phi_stance"]  # foot_radius 0.1
+    roll = contact - xv
+    err = math.sin(d) * roll  # height of the contact point above the new segment's line
+    print(f"stance contact {roll * 100:.2f} cm past the vertex at heel strike: "
+          f"{err * 1e3:.3f} mm above the true ground (bound roll x |change| = "
+          f"{roll * d * 1e3:.3f} mm)")
+    assert roll > 0.0 and 0.0 < err <= roll * d
+    assert vert.steps.slope.values.tolist() == [0.0, d]
+
+
+def test_exact_jacobian_with_a_vertex_ahead():
+    """The walker's exact step-map Jacobian (variational equations; reset and guard by
+    directional differences of the model's own functions) sees the terrain parameters:
+    with a vertex 5 cm ahead (slope change 0.02) it still equals central differences of
+    tightly integrated maps."""
+    from qcmotion.analysis.cycles import SectionMap
+    from qcmotion.core.simulate import Solver
+
+    m = get_model("walker-cpg")
+    p = m.param_vector({"terrain.x1": 0.05, "terrain.d1": 0.02})
+    z = np.array(m.section_point)
+    tight = Solver(rtol=1e-12, atol=1e-14)
+    Jc, okc = SectionMap(m, p, solver=tight, jacobian="central").jacobian(z)
+    J, ok = SectionMap(m, p).jacobian(z)
+    J0, _ = SectionMap(m, m.param_vector()).jacobian(z)
+    assert ok and okc
+    err = np.abs(J - Jc).max()
+    print(f"step-map Jacobian with a vertex ahead: |exact - central| = {err:.1e}, "
+          f"differs from the plane's by {np.abs(J - J0).max():.2e}")
+    np.testing.assert_allclose(J, Jc, rtol=0, atol=1e-6)
+    assert np.abs(J - J0).max() > 1e-3
