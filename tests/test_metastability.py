@@ -91,7 +91,7 @@ def test_uncensored_kaplan_meier_is_the_sample_mean():
 
 def test_chain_state_independent_fall():
     """A one-state chain falling with p = 0.04: m = 1/p = 25 inside the chain's interval."""
-    ch = markov_chain(coin(0.04), [0.0], samples=20000, radius=1.0, scale=[1.0], seed=0)
+    ch = markov_chain(coin(0.04), [0.0], samples=20000, mesh="net", radius=1.0, scale=[1.0])
     e = ch.mfpt(boot=300)
     print(f"\none state, 1/p = 25: chain {e.value:.2f} [{e.low:.2f}, {e.high:.2f}]")
     assert len(ch.mesh) == 1 and e.contains(25.0)
@@ -105,7 +105,7 @@ def test_chain_random_walk_between_absorbing_walls():
         Zn = Z + rng.choice([-1.0, 1.0], size=Z.shape)
         return Zn, (Zn[:, 0] <= 0) | (Zn[:, 0] >= 10)
 
-    ch = markov_chain(walk, [3.0], samples=4000, radius=0.5, scale=[1.0], seed=0)
+    ch = markov_chain(walk, [3.0], samples=4000, mesh="net", radius=0.5, scale=[1.0])
     e = ch.mfpt(boot=300)
     assert sorted(ch.mesh[:, 0].tolist()) == [float(k) for k in range(1, 10)]
     m = expected_steps(ch.counts / ch.samples)
@@ -120,7 +120,7 @@ def test_chain_and_monte_carlo_match_the_ar1_quadrature():
     both bracket the quadrature MFPT from 0; the chain's metastable MFPT brackets the
     quadrature 1 / (1 - lam)."""
     truth, meta = ar1_mfpt(0.0), ar1_metastable()
-    ch = markov_chain(ar1, [0.0], samples=1600, radius=0.05, seed=0)
+    ch = markov_chain(ar1, [0.0], samples=1600, mesh="net", radius=0.05, seed=0)
     e = ch.mfpt(boot=200, seed=1)
     km = km_mean(monte_carlo(ar1, [0.0], runs=3000, cap=60, seed=4), seed=5)
     print(f"\nAR(1) from 0: quadrature {truth:.2f}, chain ({len(ch.mesh)} states) {e.value:.2f} "
@@ -139,7 +139,7 @@ def test_a_coarse_mesh_is_visibly_worse():
     truth = ar1_mfpt(0.0)
     errs = []
     for r in (0.8, 0.05):
-        ch = markov_chain(ar1, [0.0], samples=4000, radius=r, seed=0)
+        ch = markov_chain(ar1, [0.0], samples=4000, mesh="net", radius=r, seed=0)
         errs.append(abs(ch.mfpt(boot=0).value - truth))
     assert errs[0] > 3 * errs[1]
 
@@ -158,10 +158,21 @@ def test_trapped_states_never_fall():
     lambda: monte_carlo(coin(0.1), [0.0], cap=-1),
     lambda: km_mean(monte_carlo(coin(0.1), [0.0], runs=3), confidence=1.5),
     lambda: km_mean(monte_carlo(coin(0.1), [0.0], runs=3), tail=1.0),
-    lambda: markov_chain(coin(0.1), [0.0], radius=0.0),
+    lambda: markov_chain(coin(0.1), [0.0], mesh="net", radius=0.0),
+    lambda: markov_chain(coin(0.1), [0.0], mesh="grid"),
     lambda: markov_chain(coin(0.1), [0.0], samples=0),
     lambda: markov_chain(coin(0.1), [0.0], scale=[-1.0]),
 ])
 def test_bad_arguments_name_the_field(call):
     with pytest.raises(InputError):
         call()
+
+
+def test_visits_mesh_matches_the_ar1_quadrature():
+    """The default mesh (start state + states visited by Monte Carlo) on the AR(1) map."""
+    truth = ar1_mfpt(1.4)
+    ch = markov_chain(ar1, [1.4], samples=400, states=300, seed=2)
+    e = ch.mfpt(boot=200, seed=3)
+    print(f"\nAR(1) from 1.4, visits mesh ({len(ch.mesh)} states): quadrature {truth:.2f}, "
+          f"chain {e.value:.2f} [{e.low:.2f}, {e.high:.2f}]")
+    assert e.contains(truth)

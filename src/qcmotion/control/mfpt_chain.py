@@ -1,12 +1,11 @@
 """The mean first-passage time from a Markov chain on a mesh of reachable states.
 
 Byl & Tedrake ("Metastable walking machines", IJRR 28(8), 2009, §4) discretize the
-post-step states of a walker on random terrain: a mesh of states that the walker reaches,
-grown from the start state by sampling (an image farther than a distance ``radius`` from
-every mesh point becomes a new mesh point), each image assigned to its nearest mesh point,
-and one absorbing state for the fall. With ``K`` random draws per mesh state the
-transition probabilities are the sampled fractions; ``Q`` (mesh x mesh) is the chain
-without the fall state, and the expected steps to absorption solve
+post-step states of a walker on random terrain: a mesh of the states that the walker
+reaches, found by sampling, each image assigned to its nearest mesh point, and one
+absorbing state for the fall. With ``K`` random draws per mesh state the transition
+probabilities are the sampled fractions; ``Q`` (mesh x mesh) is the chain without the
+fall state, and the expected steps to absorption solve
 
     (I - Q) m = 1        (m = N 1, N = (I - Q)^-1 the fundamental matrix)
 
@@ -17,20 +16,26 @@ quasi-stationary distribution, which the walker forgets its start in favour of (
 Tedrake's ``1 / (1 - lambda_2)`` of the full chain). A mesh state that cannot reach the
 fall state at all has ``m = inf``.
 
-Distances are Euclidean in coordinates divided by ``scale`` (default: the spread of the
-states a short Monte-Carlo pilot visits). The chain's uncertainty from the sampled
-transitions is a parametric bootstrap: each state's ``K`` draws are redrawn from its
-sampled row and the system solved again; it does not measure the discretization error
-(nearest-neighbour assignment), which shrinks with ``radius``. ``beyond`` reports the
-fraction of non-fall images farther than ``radius`` from the mesh (after ``max_states``
-mesh points no new ones are added).
+Two meshes: ``visits`` (default) takes the start state and a random subset of the states
+that Monte-Carlo runs from it visit, so the mesh is finest where the walker spends its time
+(the error of nearest-neighbour assignment there decides the MFPT); ``net`` grows the mesh
+from the start state, an image farther than ``radius`` from every mesh point becoming a
+new one (a uniform cover of the reachable set, for low-dimensional maps). Distances are
+Euclidean in coordinates divided by ``scale`` (default: the robust spread of the states a
+Monte-Carlo pilot visits). The chain's uncertainty from the sampled transitions is a
+parametric bootstrap: each state's ``K`` draws are redrawn from its sampled row and the
+system solved again; it does not measure the discretization error (nearest-neighbour
+assignment), which shrinks as the mesh gets finer. ``beyond`` reports the
+fraction of non-fall images farther than ``radius`` from the mesh (``net``: after
+``states`` mesh points no new ones are added; ``visits``: ``radius`` is the 95th
+percentile of the visited states' distances to the mesh).
 
 Example:
     >>> import numpy as np
     >>> def walk(Z, rng):                      # +-1 random walk, falls at 0 and 6
     ...     Z = Z + rng.choice([-1.0, 1.0], size=Z.shape)
     ...     return Z, (Z[:, 0] <= 0) | (Z[:, 0] >= 6)
-    >>> ch = markov_chain(walk, [3.0], samples=2000, radius=0.5, scale=[1.0], seed=0)
+    >>> ch = markov_chain(walk, [3.0], samples=2000, mesh="net", radius=0.5, scale=[1.0])
     >>> len(ch.mesh), round(ch.mfpt().value)      # exact: 3 x (6 - 3) = 9
     (5, 9)
 """
@@ -219,26 +224,63 @@ def _add_to_net(mesh: list[np.ndarray], cands: np.ndarray, radius: float,
     return added
 
 
-def _pilot_scale(step: StepMap, z0: np.ndarray, seed: int, steps: int = 30,
-                 runs: int = 16) -> np.ndarray:
-    """Spread (standard deviation) of the states a short Monte-Carlo pilot visits, per
-    coordinate (1 where it does not vary)."""
-    rng = np.random.default_rng(seed)
+def _visited(step: StepMap, z0: np.ndarray, runs: int, cap: int,
+             rng: np.random.Generator) -> np.ndarray:
+    """Post-step states visited by ``runs`` Monte-Carlo runs from ``z0`` (each until it
+    falls or walks ``cap`` steps), ``z0`` first."""
     Z = np.repeat(z0[None, :], runs, axis=0)
     seen = [z0[None, :]]
-    for _ in range(steps):
+    for _ in range(cap):
         Zn, f = step(Z, rng)
         f = np.asarray(f, dtype=bool)
-        if f.all():
-            break
         Z = np.asarray(Zn, dtype=np.float64)[~f]
+        if not len(Z):
+            break
         seen.append(Z)
-    s = np.std(np.concatenate(seen), axis=0)
+    return np.concatenate(seen)
+
+
+def _spread(X: np.ndarray, z0: np.ndarray) -> np.ndarray:
+    """Robust spread per coordinate (1.4826 x the median absolute deviation; 1 where the
+    states do not vary)."""
+    s = 1.4826 * np.median(np.abs(X - np.median(X, axis=0)), axis=0)
     return np.where(s > 1e-12 * (1.0 + np.abs(z0)), s, 1.0)
 
 
-def markov_chain(step: StepMap, z0, samples: int = 100, radius: float = 0.5,
-                 max_states: int = 2000, scale=None, seed: int = 0,
+def _images(step: StepMap, mesh: np.ndarray, samples: int, rng: np.random.Generator,
+            advance) -> np.ndarray:
+    """(M, K, d) images of every mesh state (rows of NaN: fell), in chunks."""
+    out = []
+    per = max(1, 4096 // samples)
+    for a in range(0, len(mesh), per):
+        Z = np.repeat(mesh[a:a + per], samples, axis=0)
+        Zn, f = step(Z, rng)
+        Zn = np.array(Zn, dtype=np.float64)
+        Zn[np.asarray(f, dtype=bool)] = np.nan
+        out.append(Zn.reshape(-1, samples, mesh.shape[1]))
+        advance(len(Z) // samples)
+    return np.concatenate(out)
+
+
+def _net_mesh(step: StepMap, z0: np.ndarray, scale: np.ndarray, samples: int,
+              radius: float, max_states: int, rng: np.random.Generator,
+              advance) -> tuple[np.ndarray, np.ndarray]:
+    """Mesh grown from ``z0`` by the radius rule, and the images of its states (scaled)."""
+    mesh = [z0 / scale]
+    images: list[np.ndarray] = []
+    pending = [0]
+    while pending:
+        im = _images(step, np.array([mesh[i] for i in pending]) * scale, samples, rng,
+                     advance) / scale
+        images.extend(im)
+        live = im.reshape(-1, len(z0))
+        pending = _add_to_net(mesh, live[~np.isnan(live[:, 0])], radius, max_states)
+    return np.array(mesh), np.array(images)
+
+
+def markov_chain(step: StepMap, z0, samples: int = 50, states: int = 1000,
+                 mesh: str = "visits", radius: float | None = None, scale=None,
+                 pilot_runs: int = 200, pilot_cap: int = 1000, seed: int = 0,
                  progress: bool = False) -> Chain:
     """Mesh and sampled transitions of the chain (module docstring).
 
@@ -246,9 +288,15 @@ def markov_chain(step: StepMap, z0, samples: int = 100, radius: float = 0.5,
         step: the stochastic step map (:mod:`qcmotion.control.metastability`).
         z0: start state (mesh point 0).
         samples: draws ``K`` per mesh state, in ``[1, 10**5]``.
-        radius: mesh radius in scaled coordinates, > 0.
-        max_states: most mesh states, in ``[1, 20000]``.
-        scale: (d,) coordinate scales (default: a short Monte-Carlo pilot's spread).
+        states: mesh states (``visits``) or most mesh states (``net``), in ``[1, 20000]``.
+        mesh: ``"visits"``: ``z0`` and a random subset of the states that ``pilot_runs``
+            Monte-Carlo runs visit (each until it falls or walks ``pilot_cap`` steps), so
+            the mesh is finest where the walker spends its time; ``"net"``: grown from
+            ``z0``, an image farther than ``radius`` from the mesh becomes a mesh state.
+        radius: the ``net`` radius (scaled units, > 0); for ``visits`` it is measured (the
+            95th percentile of the visited states' distances to their mesh state).
+        scale: (d,) coordinate scales (default: the robust spread of the pilot's states).
+        pilot_runs, pilot_cap: the pilot Monte Carlo (``[1, 10**5]`` each).
         seed: seed of all random draws.
         progress: show a progress bar over the mesh states.
 
@@ -259,30 +307,38 @@ def markov_chain(step: StepMap, z0, samples: int = 100, radius: float = 0.5,
         InputError: an argument out of range.
     """
     samples = check_count("samples", samples, 1, MAX_SAMPLES)
-    max_states = check_count("max_states", max_states, 1, MAX_STATES)
-    if not (isinstance(radius, float | int) and 0.0 < radius < math.inf):
-        raise InputError(f"radius = {radius!r} must be in (0, inf)")
+    states = check_count("states", states, 1, MAX_STATES)
+    pilot_runs = check_count("pilot_runs", pilot_runs, 1, 10**5)
+    pilot_cap = check_count("pilot_cap", pilot_cap, 1, 10**5)
+    if mesh not in ("visits", "net"):
+        raise InputError(f"mesh = {mesh!r} must be 'visits' or 'net'")
+    if mesh == "net" and not (isinstance(radius, float | int) and 0.0 < radius < math.inf):
+        raise InputError(f"radius = {radius!r} must be in (0, inf) for mesh 'net'")
     z0 = np.atleast_1d(np.asarray(z0, dtype=np.float64))
-    if scale is None:
-        scale = _pilot_scale(step, z0, seed + 1)
-    scale = np.asarray(scale, dtype=np.float64).reshape(-1)
+    rng = np.random.default_rng(seed)
+    X = _visited(step, z0, pilot_runs, pilot_cap, rng) if (
+        mesh == "visits" or scale is None) else z0[None, :]
+    scale = _spread(X, z0) if scale is None else np.asarray(scale, dtype=np.float64).ravel()
     if scale.shape != z0.shape or not np.all((scale > 0) & np.isfinite(scale)):
         raise InputError(f"scale must hold {z0.size} positive finite numbers")
-    rng = np.random.default_rng(seed)
-    mesh = [z0 / scale]
-    images: list[np.ndarray] = []  # per mesh state: (K, d) scaled images, NaN rows = fell
-    pending = [0]
-    with progress_bar(progress, max_states, "Markov-chain states") as advance:
-        while pending:
-            Z = np.repeat(np.array([mesh[i] for i in pending]) * scale, samples, axis=0)
-            Zn, f = step(Z, rng)
-            Zn = np.asarray(Zn, dtype=np.float64) / scale
-            Zn[np.asarray(f, dtype=bool)] = np.nan
-            images.extend(Zn.reshape(len(pending), samples, -1))
-            advance(len(pending))
-            live = Zn[~np.isnan(Zn[:, 0])]
-            pending = _add_to_net(mesh, live, float(radius), max_states)
-    return _assemble(np.array(mesh), images, samples, scale, float(radius))
+    with progress_bar(progress, states, "Markov-chain states") as advance:
+        if mesh == "net":
+            M, images = _net_mesh(step, z0, scale, samples, float(radius), states, rng,
+                                  advance)
+        else:
+            pick = rng.choice(np.arange(1, len(X)), size=min(states - 1, len(X) - 1),
+                              replace=False)
+            M = np.vstack([z0, X[pick]]) / scale
+            images = _images(step, M * scale, samples, rng, advance) / scale
+            radius = _coverage(M, X / scale)
+    return _assemble(M, list(images), samples, scale, float(radius))
+
+
+def _coverage(mesh: np.ndarray, X: np.ndarray) -> float:
+    """95th percentile of the distances of the (scaled) visited states to the mesh."""
+    from scipy.spatial import cKDTree
+
+    return float(np.quantile(cKDTree(mesh).query(X, k=1)[0], 0.95))
 
 
 def _assemble(mesh: np.ndarray, images: list[np.ndarray], samples: int, scale: np.ndarray,
