@@ -176,3 +176,42 @@ def test_visits_mesh_matches_the_ar1_quadrature():
     print(f"\nAR(1) from 1.4, visits mesh ({len(ch.mesh)} states): quadrature {truth:.2f}, "
           f"chain {e.value:.2f} [{e.low:.2f}, {e.high:.2f}]")
     assert e.contains(truth)
+
+
+# ---------------------------------------------------------------- the walker on rough ground
+SIGMA = 0.025  # rad: the default walker-cpg set's MFPT is a few tens of steps
+
+
+@pytest.fixture(scope="module")
+def cpg_gait():
+    """walker-cpg (default parameters) and its gait's section state on level ground."""
+    from qcmotion.analysis.maps import SectionMapper
+    from qcmotion.bodies.walker import walker_cpg
+
+    w = walker_cpg()
+    m = SectionMapper(w, w.param_vector(None))
+    z = m.base[None, :]
+    for _ in range(60):
+        z, ok = m(z)
+    z1, _ = m(z)
+    assert ok.all() and np.max(np.abs(z1 - z)) < 1e-8  # on the limit cycle
+    return w, z[0]
+
+
+def test_walker_chain_agrees_with_monte_carlo(cpg_gait):
+    """walker-cpg (default set) on per-step slopes N(0, 0.025 rad): the Markov-chain MFPT
+    (500 mesh states from visited states, 40 draws each) and the Monte-Carlo MFPT (1000
+    runs) agree: each lies in the other's 95 % interval."""
+    from qcmotion.control.rough import rough_step_map
+
+    w, z0 = cpg_gait
+    step = rough_step_map(w, sigma=SIGMA)
+    mc = km_mean(monte_carlo(step, z0, runs=1000, cap=400, seed=11), seed=12)
+    ch = markov_chain(step, z0, samples=40, states=500, seed=13)
+    e = ch.mfpt(boot=200, seed=14)
+    print(f"\nwalker-cpg, sigma {SIGMA} rad: Monte Carlo {mc.value:.1f} [{mc.low:.1f}, "
+          f"{mc.high:.1f}] ({mc.censored} censored of {mc.n}); chain ({len(ch.mesh)} states, "
+          f"{ch.samples} draws each) {e.value:.1f} [{e.low:.1f}, {e.high:.1f}], metastable "
+          f"{e.details['metastable']:.1f}, beyond {ch.beyond:.2f}")
+    assert 10 < mc.value < 300
+    assert e.contains(mc.value) and mc.contains(e.value)
