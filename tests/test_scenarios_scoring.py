@@ -1,5 +1,5 @@
 """How the control scenarios score a course (no physics: hand-made course records): speed
-error windows, "on a gait", the push bisection, which figure of merit is better, the
+error windows, "on a gait", the push scan, which figure of merit is better, the
 parameters per step, and the goal schedule handing over at its crossings."""
 
 from __future__ import annotations
@@ -59,12 +59,14 @@ def test_steps_to_gait_is_where_the_state_stops_moving():
     assert steps_to_gait(c, ("a", "b")) is None
 
 
-def test_largest_push_finds_the_threshold():
-    for thr in (0.0123, 0.37, 1.9):
-        p = largest_push(lambda P, thr=thr: P <= thr, tol=1e-3)
-        assert thr - 1e-3 <= p <= thr
+def test_largest_push_is_the_end_of_the_survived_interval():
+    for thr in (0.0123, 0.37, 0.905):
+        p = largest_push(lambda P, thr=thr: P <= thr, step=0.01)
+        assert thr - 0.01 < p <= thr
+    # survival is not monotone: the gap at 0.1 .. 0.2 ends the interval
+    assert largest_push(lambda P: P < 0.1 or 0.2 < P < 0.3, step=0.01) == 0.09
     assert largest_push(lambda P: False) == 0.0
-    assert largest_push(lambda P: True, hi=3.0) == 3.0
+    assert largest_push(lambda P: True, hi=0.5) == 0.5
 
 
 def test_figures_of_merit_order():

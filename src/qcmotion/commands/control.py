@@ -88,21 +88,23 @@ def run(args: argparse.Namespace) -> int:
     if args.animate is not None:
         check_out(args, (".gif", ".mp4"), attr="animate", overwrite=True)
     if args.scenario == "rough":
-        from qcmotion.control.scenarios import rough_scenario
+        from qcmotion.control import rough
 
+        if not hasattr(rough, "rough_scenario"):
+            raise InputError("--scenario rough: the rough-terrain scenario (mean "
+                             "first-passage time) is not available in this version; "
+                             "allowed here: terrain, push, speed, start")
         rep = _repertoire(args, system)
-        emit(rough_scenario(system, rep, params, seed=args.seed, steps=args.steps,
-                            fixed=args.fixed), args)
+        fixed = _fixed(args, system, rep)
+        emit(rough.rough_scenario(system, rep, params, seed=args.seed, steps=args.steps,
+                                  fixed=fixed), args)
         return 0
     setting = _setting(args, system)
     rep = _repertoire(args, system)
     name = args.scenario or "custom"
     if name == "push" and setting.pushes:
         name = "custom"
-    fixed = None
-    if args.fixed:
-        pd = system.param_dict(params)
-        fixed = {n: float(pd[n]) for n in rep.control}
+    fixed = _fixed(args, system, rep)
     try:
         res = compare(system, rep, name, setting, params, fixed)
     except KeyError as exc:  # a parameter the repertoire names that the model lacks
@@ -112,6 +114,17 @@ def run(args: argparse.Namespace) -> int:
     if args.animate is not None:
         _animate(args, system, rep, setting, params, fixed)
     return 0
+
+
+def _fixed(args: argparse.Namespace, system, rep) -> dict[str, float] | None:
+    """With ``--fixed``: the model's own values (defaults, ``--set``) of the control
+    parameters."""
+    if not args.fixed:
+        return None
+    from qcmotion.commands._args import pairs
+
+    pd = system.param_dict(pairs(args.set, "--set"))
+    return {n: float(pd[n]) for n in rep.control}
 
 
 def _repertoire(args: argparse.Namespace, system):

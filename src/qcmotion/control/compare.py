@@ -30,12 +30,13 @@ from qcmotion.control.scenarios import (
     steps_to_gait,
 )
 
-__all__ = ["compare", "largest_push", "better", "score", "SPEED_TOL", "PUSH_TOL", "PUSH_MAX"]
+__all__ = ["compare", "largest_push", "better", "score", "demo_push", "SPEED_TOL", "PUSH_STEP",
+           "PUSH_MAX"]
 
 #: Speed tracking counts as success within this relative error.
 SPEED_TOL = 0.05
-#: Bisection resolution and upper bound of the push scenario's impulses (N s).
-PUSH_TOL, PUSH_MAX = 0.005, 3.0
+#: Grid step and upper bound of the push scenario's impulses (N s).
+PUSH_STEP, PUSH_MAX = 0.01, 1.0
 
 
 def _key(name: str, figure: Any) -> float:
@@ -94,28 +95,25 @@ def _gait_start(system: Any, rep: Any, control: Mapping[str, float],
     return y, float(gaits[0].features["period"])
 
 
-def largest_push(survives: Callable[[float], bool], tol: float = PUSH_TOL,
+def largest_push(survives: Callable[[float], bool], step: float = PUSH_STEP,
                  hi: float = PUSH_MAX) -> float:
-    """The largest impulse ``P >= 0`` with ``survives(P)``, by doubling from 0.05 N s and
-    bisection to ``tol`` (assumes one threshold; 0 when even no push falls).
+    """The largest impulse ``P`` on the grid ``step, 2 step, ...`` (up to ``hi``) such that
+    every push of the grid up to ``P`` is survived (0 when the first is not). A scan, not
+    a bisection: survival need not be monotone in the impulse (measured on walker-cpg,
+    docs/control.md), and a bisection would report a threshold inside a gap.
 
     Example:
-        >>> round(largest_push(lambda p: p < 0.3), 2)
-        0.3
+        >>> largest_push(lambda p: p < 0.1 or 0.2 < p < 0.3, step=0.01)
+        0.09
     """
-    if not survives(0.0):
-        return 0.0
-    lo, p = 0.0, 0.05
-    while p < hi and survives(p):
-        lo, p = p, 2 * p
-    if p >= hi:
-        if survives(hi):
-            return hi
-        p = hi
-    while p - lo > tol:
-        mid = 0.5 * (lo + p)
-        lo, p = (mid, p) if survives(mid) else (lo, mid)
-    return lo
+    n = int(round(hi / step))
+    best = 0.0
+    for k in range(1, n + 1):
+        p = round(k * step, 12)
+        if not survives(p):
+            break
+        best = p
+    return best
 
 
 def _push_runner(system: Any, rep: Any, setting: Setting, params: Mapping[str, float],
@@ -136,13 +134,13 @@ def _push_runner(system: Any, rep: Any, setting: Setting, params: Mapping[str, f
     return run
 
 
-def _push_figure(run: Callable[[float], Any]) -> dict[str, float]:
-    """The largest pushes survived forward and backward (bisection)."""
+def _push_figure(run: Callable[[float], Any], step: float) -> dict[str, float]:
+    """The largest pushes survived forward and backward (:func:`largest_push`)."""
     def ok(px: float) -> bool:
         c = run(px)
         return c.failure is None and int(c.n_steps) >= 1 + PUSH_AFTER
 
-    return {"forward": largest_push(ok), "backward": largest_push(lambda p: ok(-p))}
+    return {"forward": largest_push(ok, step), "backward": largest_push(lambda p: ok(-p), step)}
 
 
 def _names(rep: Any) -> tuple[str, ...]:
@@ -198,6 +196,24 @@ def _best(name: str, results: list[tuple[Outcome, dict]]) -> Outcome:
     return best
 
 
+def demo_push(fig_m: Mapping[str, float], fig_b: Mapping[str, float],
+              step: float = PUSH_STEP) -> float:
+    """The push (N s, signed) of the push scenario's reported runs: in the direction where
+    the run beats the best fixed set by most, half-way between the two limits; without an
+    advantage, just beyond the best fixed set's forward limit.
+
+    Example:
+        >>> demo_push({"forward": 0.3, "backward": 0.5}, {"forward": 0.3, "backward": 0.3})
+        -0.4
+    """
+    gain = {d: fig_m[d] - fig_b[d] for d in ("forward", "backward")}
+    d = max(gain, key=gain.get)
+    if gain[d] <= 0.0:
+        return fig_b["forward"] + step
+    mid = 0.5 * (fig_m[d] + fig_b[d])
+    return mid if d == "forward" else -mid
+
+
 def _compare_push(system, rep, setting, params, fixed, start) -> dict:
     """Push scenario: every fixed set pushed on its own gait; the controller (or the
     ``fixed`` set) starts on the best fixed set's gait with its parameters."""
@@ -206,7 +222,7 @@ def _compare_push(system, rep, setting, params, fixed, start) -> dict:
         if _gait_start(system, rep, ctl, params) is None:
             continue  # no gait to push
         run = _push_runner(system, rep, setting, params, ctl, None)
-        runs.append((_push_figure(run), run, ctl))
+        runs.append((_push_figure(run, setting.push_step), run, ctl))
     if not runs:
         from qcmotion.core.system import InputError
 
@@ -219,8 +235,8 @@ def _compare_push(system, rep, setting, params, fixed, start) -> dict:
     else:
         run_m = _push_runner(system, rep, setting, params, ctl_b, setting.goals)
         ctl_m = ctl_b
-    fig_m = _push_figure(run_m)
-    demo = fig_b["forward"] + 2 * PUSH_TOL  # just beyond what the best fixed set survives
+    fig_m = _push_figure(run_m, setting.push_step)
+    demo = demo_push(fig_m, fig_b, setting.push_step)
     out = []
     for fig, run, ctl in ((fig_m, run_m, ctl_m), (fig_b, run_b, ctl_b)):
         c = run(demo)

@@ -21,8 +21,9 @@ parameters) and does this:
    own gait scores best; if no set holds the state it keeps the parameters.
 
 Labels are nearest-neighbour votes of stored basin samples, so a state outside the
-samples' region (their bounding box, widened by 10 %) is not classified: the controller
-keeps the parameters (reason ``outside``), e.g. the walker at rest before its first step.
+samples' region in the two gridded basin coordinates (their box, widened by 10 %) is not
+classified: the controller keeps the parameters (reason ``outside``), e.g. the walker at
+rest before its first step, or pushed beyond the repertoire's basin box.
 
 Basins are forward invariant: once a set was chosen for the basin that held the state, a
 state that has moved closer to that set's gait since the last crossing is still in that
@@ -77,15 +78,24 @@ def _feature(features: Mapping[str, float], name: str) -> float:
 
 
 def _sample_box(rep: Any) -> tuple[np.ndarray, np.ndarray] | None:
-    """The region the repertoire's basin samples cover (their bounding box widened by
-    :data:`BOX_MARGIN` of its size), or None when the repertoire does not say."""
+    """Where the repertoire's labels are known: the bounding box of its basin samples in
+    the two gridded basin coordinates (``rep.spec.basin_coords``), widened by
+    :data:`BOX_MARGIN` of its size; the other coordinates unbounded. None when the
+    repertoire does not say."""
     ds = getattr(rep, "ds", None)
     if ds is None or "samples" not in ds:
         return None
     S = np.asarray(ds["samples"].values, dtype=np.float64)
     lo, hi = S.min(axis=0), S.max(axis=0)
     pad = BOX_MARGIN * (hi - lo)
-    return lo - pad, hi + pad
+    lo, hi = lo - pad, hi + pad
+    spec = getattr(rep, "spec", None)
+    names = [str(c) for c in ds["samples"].coords["coord"].values] if "coord" in ds[
+        "samples"].coords else []
+    if spec is not None and names:
+        free = [i for i, n in enumerate(names) if n not in spec.basin_coords]
+        lo[free], hi[free] = -np.inf, np.inf
+    return lo, hi
 
 
 @dataclass(frozen=True)

@@ -15,9 +15,10 @@ Scenarios (courses measured in ``docs/control.md``):
     pushed state at once), backward late in the first step (:data:`PUSH_BACK_PHASE` of the
     start gait's period, the hip ahead of the foot: the controller sees it at the next
     heel strike). Each fixed set is pushed on its own gait; the controller on the best
-    fixed set's gait, with its parameters. The largest impulse survived each way is found
-    by bisection (:func:`~qcmotion.control.compare.largest_push`). Figure of merit:
-    ``{"forward": N s, "backward": N s}``; the best fixed set has the largest sum.
+    fixed set's gait, with its parameters. The largest impulse survived each way is the end
+    of the interval of survived pushes on a grid of ``Setting.push_step`` N s
+    (:func:`~qcmotion.control.compare.largest_push`). Figure of merit: ``{"forward": N s,
+    "backward": N s}``; the best fixed set has the largest sum.
 ``speed``
     Flat ground, goal speeds :data:`SPEEDS` switched at given crossings. Figure of merit:
     the largest relative speed error from three steps after each change to the next.
@@ -46,7 +47,8 @@ from qcmotion.core.system import InputError
 
 __all__ = ["SCENARIOS", "TERRAIN", "SPEEDS", "Setting", "Outcome", "GoalSchedule",
            "default_setting", "fixed_sets", "run_setting", "outcome", "rest_state",
-           "steps_to_gait", "speed_error", "ON_GAIT", "PUSH_BACK_PHASE", "PUSH_AFTER"]
+           "steps_to_gait", "speed_error", "ON_GAIT", "PUSH_BACK_PHASE", "PUSH_AFTER",
+           "push_spec", "cached_repertoire"]
 
 SCENARIOS = ("terrain", "push", "rough", "speed", "start")
 #: The terrain course (x: slope; docs/control.md).
@@ -75,6 +77,7 @@ class Setting:
         goals: ``(crossing, Goal)`` pairs, the first at crossing 0.
         x0: full start state (None: the model's section point).
         steps: crossings to walk.
+        push_step: grid step of the push scenario's impulses (N s).
     """
 
     terrain: Any = None
@@ -82,6 +85,7 @@ class Setting:
     goals: tuple[tuple[int, Goal], ...] = ((0, Goal("survive")),)
     x0: tuple[float, ...] | None = None
     steps: int = 40
+    push_step: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -245,3 +249,28 @@ def outcome(course: Any, names: Sequence[str], start: Mapping[str, float],
 def with_goal(setting: Setting, goal: Goal | None) -> Setting:
     """``setting`` with one goal for the whole course (unchanged when ``goal`` is None)."""
     return setting if goal is None else replace(setting, goals=((0, goal),))
+
+
+def push_spec(system: Any) -> Any:
+    """A repertoire for pushes on level ground: the default control grid of
+    ``walker-cpg`` at slope 0 with basins 32 x 32 over a box wide enough for the pushed
+    states (``dphi_stance`` in [-2.8, -0.6], ``dphi_swing`` in [-2.8, 0.6] rad/s; the
+    default repertoire's box, set around the gaits, misses them)."""
+    from qcmotion.control.repertoire import default_spec
+
+    spec = default_spec(system)
+    grid = tuple((n, (0.0,) if n == "slope" else v) for n, v in spec.grid)
+    return replace(spec, grid=grid, basin_n=32, basin_box=((-2.8, -0.6), (-2.8, 0.6)))
+
+
+def cached_repertoire(system: Any, spec: Any, progress: bool = False) -> Any:
+    """The repertoire of ``spec``, built once into the qcmotion cache (like
+    :func:`~qcmotion.control.repertoire.default_repertoire`) and reused."""
+    from qcmotion import __version__
+    from qcmotion.analysis.sweep_spec import model_digest
+    from qcmotion.control.repertoire import build_repertoire
+    from qcmotion.core.codegen import cache_dir
+
+    tag = spec.digest(model_digest(system), __version__)
+    path = cache_dir().parent / "repertoires" / f"{system.name}-{tag}.zarr"
+    return build_repertoire(system, spec, path, resume=True, progress=progress)

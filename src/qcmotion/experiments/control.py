@@ -89,9 +89,10 @@ def _push(res: Result, m, rep) -> None:
     out = compare(m, rep, "push", default_setting("push", m))
     fc, fb = out["figure_of_merit"], out["baseline"]["figure_of_merit"]
     with figure(res, "control_push", "§4.2 (no figure in the report): the largest "
-                "horizontal hip impulse survived (20 steps after it) forward and backward, "
-                "by bisection: the best fixed parameter set and the qualitative "
-                "controller started on that set's gait.", "Pushes: best fixed set vs the "
+                "horizontal hip impulse survived (20 steps after it) forward and backward "
+                "(every push of the grid up to it survived): the best fixed set and the "
+                "qualitative controller started on that set's gait.", "Pushes: best fixed "
+                "set vs the "
                 "controller", n=1, width=5.4, height=3.6) as (_, (ax,)):
         xs = np.arange(2)
         ax.bar(xs - 0.2, [fb["forward"], fb["backward"]], 0.4, color=CYCLE,
@@ -177,8 +178,8 @@ EXPERIMENTS = (
                        "Change the coverage of the attractors basins for tolerance of "
                        "motion.",
                        "The controller survives strictly larger hip impulses than the best "
-                       "fixed set of the repertoire, forward and backward (bisection, 20 "
-                       "steps after the push)."),
+                       "fixed set of the repertoire, forward and backward (every push of a "
+                       "0.01 N s grid up to it survived for 20 steps)."),
                    "4.2-speed": (
                        "motion purpose is achieved by adjusting the positions of the "
                        "equilibria or changing the shape of attractors. This can be "

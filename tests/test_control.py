@@ -1,0 +1,182 @@
+"""Issue 9 must-shows of the qualitative controller on walker-cpg (printed with ``-s``,
+recorded in docs/control.md): the terrain course, pushes, a speed schedule, the start
+from rest, and bad input through ``qcm control``.
+
+The default repertoire (``default_repertoire``: osc.gain_out x osc.tonic x slope, 27 sets)
+is built once into the qcmotion cache; the push test also builds ``push_spec``'s level
+ground repertoire with a basin box that covers pushed states (9 sets, cached).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from qcmotion.cli import main
+from qcmotion.control.compare import SPEED_TOL, compare
+from qcmotion.control.repertoire import default_repertoire
+from qcmotion.control.scenarios import (
+    SPEEDS,
+    GoalSchedule,
+    cached_repertoire,
+    default_setting,
+    fixed_sets,
+    push_spec,
+    run_setting,
+    speeds,
+)
+from qcmotion.models import get_model
+
+KEYS = {"success", "steps", "distance", "falls", "switches", "failure", "figure_of_merit",
+        "params_per_step"}
+
+
+@pytest.fixture(scope="module")
+def m():
+    return get_model("walker-cpg")
+
+
+@pytest.fixture(scope="module")
+def rep(m):
+    return default_repertoire(m, progress=False)
+
+
+def test_terrain_every_fixed_set_falls_the_controller_walks_it_whole(m, rep):
+    s = default_setting("terrain", m)
+    end = float(s.terrain.xs[-1])
+    for ctl in fixed_sets(rep):
+        c = run_setting(m, s, ctl)
+        print(f"fixed {ctl}: {c.status} after {c.n_steps} steps at x = {c.distance:.2f} m")
+        assert c.failure is not None and c.distance < end      # falls somewhere
+    out = compare(m, rep, "terrain", s)
+    print(f"controller: {out['steps']} steps, {out['distance']:.2f} m, "
+          f"{out['switches']} switches; best fixed {out['baseline']['distance']:.2f} m "
+          f"({out['baseline']['failure']})")
+    assert out["success"] and out["failure"] is None and out["falls"] == 0
+    assert out["distance"] > end and out["steps"] == s.steps
+    # it walked each segment with the sets of that segment's slope: uphill needs drive
+    used = {tuple(p.values()) for p in out["params_per_step"]}
+    assert len(used) >= 3 and out["switches"] >= 3
+    assert not out["baseline"]["success"]
+
+
+def test_push_controller_vs_best_fixed_set(m, rep):
+    """NOT reproduced (docs/control.md): the controller does not survive strictly larger
+    impulses than the best fixed set in both directions. With the default repertoire the
+    pushed states lie outside its basin samples' box (set around the gaits), so the
+    controller keeps the best set's parameters and its limits are that set's. With the
+    push repertoire (basin box over the pushed states) it does switch after a push, but
+    the nearest-neighbour labels near the basin boundaries are wrong often enough that
+    some switches fell the walker where the fixed set walks on: its survived interval is
+    not longer. Survival is not monotone in the impulse (gaps), hence the scan (0.02 N s
+    grid here to keep the test short; 0.01 in ``qcm control``)."""
+    s = replace(default_setting("push", m), push_step=0.02)
+    out = compare(m, rep, "push", s)
+    fc, fb = out["figure_of_merit"], out["baseline"]["figure_of_merit"]
+    print(f"default repertoire: controller fwd {fc['forward']:.2f} bwd {fc['backward']:.2f}"
+          f" N s; best fixed {out['baseline']['params_per_step'][0]} fwd "
+          f"{fb['forward']:.2f} bwd {fb['backward']:.2f} N s; switches {out['switches']}")
+    assert fc == fb and out["switches"] == 0        # outside the box: the fixed set's run
+    assert min(fb.values()) >= 0.2                   # the gait takes pushes of 0.2 N s
+    rep_p = cached_repertoire(m, push_spec(m))
+    out_p = compare(m, rep_p, "push", s)
+    fp, fbp = out_p["figure_of_merit"], out_p["baseline"]["figure_of_merit"]
+    print(f"push repertoire: controller fwd {fp['forward']:.2f} bwd {fp['backward']:.2f} "
+          f"N s; best fixed fwd {fbp['forward']:.2f} bwd {fbp['backward']:.2f} N s")
+    larger = fp["forward"] > fbp["forward"] and fp["backward"] > fbp["backward"]
+    print(f"strictly larger both ways: {larger} (not reproduced)")
+    assert not larger
+
+
+def test_speed_schedule_tracked_within_five_percent(m, rep):
+    s = default_setting("speed", m)
+    out = compare(m, rep, "speed", s)
+    c = run_setting(m, s, {}, GoalSchedule(rep, s.goals))
+    v = speeds(c)
+    print(f"goals {SPEEDS}; speeds per step {np.round(v, 3).tolist()}")
+    print(f"largest error from 3 steps after each change: controller "
+          f"{out['figure_of_merit']:.4f}, best fixed set {out['baseline']['figure_of_merit']:.4f}")
+    assert out["success"] and out["figure_of_merit"] <= SPEED_TOL
+    for j, (k, goal) in enumerate(SPEEDS):
+        end = SPEEDS[j + 1][0] if j + 1 < len(SPEEDS) else s.steps
+        assert np.all(np.abs(v[k + 3:end] - goal) <= SPEED_TOL * goal)
+    assert out["baseline"]["figure_of_merit"] > SPEED_TOL   # no fixed set tracks all three
+
+
+def test_start_from_rest_reaches_the_gait(m, rep):
+    s = default_setting("start", m)
+    out = compare(m, rep, "start", s)
+    print(f"from rest: controller on a gait from crossing {out['figure_of_merit']}, best "
+          f"fixed set from {out['baseline']['figure_of_merit']}")
+    assert out["success"] and out["figure_of_merit"] is not None
+    # the state it settled on is the stable gait of the set it ended with (section map
+    # fixed point of the repertoire, independent of the settling criterion)
+    c = run_setting(m, s, {}, GoalSchedule(rep, s.goals))
+    last = {n: float(c.steps[n].values[c.n_steps]) for n in m.section.free}
+    z = np.array([last[n] for n in m.section.free])
+    final = {n: out["params_per_step"][-1][n] for n in rep.control}
+    i = next(i for i in range(rep.n_sets) if rep.params(i)["slope"] == 0.0
+             and all(rep.params(i)[n] == v for n, v in final.items()))
+    gz = [a.z for a in rep.attractors(i) if a.stable][0]
+    print(f"final set {final}: distance to its gait {np.max(np.abs(z - gz)):.2e}")
+    assert np.max(np.abs(z - gz)) < 1e-3
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("argv, word", [
+    (["--goal", "fastest"], "goal"),
+    (["--goal", "speed=2.0"], "unreachable"),
+    (["--goal", "stop"], "standing attractor"),
+    (["--terrain", "0:0,1:abc"], "terrain"),
+    (["--terrain", "0:0,2:0.01,1:0"], "terrain"),
+    (["--terrain", "0:2.0"], "terrain"),
+    (["--push", "step=1,px=zz"], "push"),
+])
+def test_bad_input_exits_2(capsys, argv, word):
+    code, out, err = run(capsys, "control", "walker-cpg", "--json", *argv)
+    print(err.strip())
+    assert code == 2 and word in err and "Traceback" not in err and out == ""
+
+
+def test_a_push_that_knocks_the_walker_over_is_reported(capsys):
+    code, out, err = run(capsys, "control", "walker-cpg", "--push", "step=0,px=2.0,py=0",
+                         "--steps", "10", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert set(d) == KEYS | {"baseline"} and set(d["baseline"]) == KEYS
+    print(f"push 2 N s: controller {d['failure']}, best fixed {d['baseline']['failure']}")
+    for r in (d, d["baseline"]):
+        assert r["success"] is False and r["falls"] == 1 and isinstance(r["failure"], str)
+
+
+def test_cli_terrain_json_and_fixed(capsys):
+    code, out, _ = run(capsys, "control", "walker-cpg", "--scenario", "terrain", "--json")
+    d = json.loads(out)
+    assert code == 0 and set(d) == KEYS | {"baseline"} and set(d["baseline"]) == KEYS
+    assert d["success"] and len(d["params_per_step"]) == d["steps"]
+    code, out, _ = run(capsys, "control", "walker-cpg", "--scenario", "terrain", "--fixed",
+                       "--set", "osc.tonic=1.5", "--json")
+    f = json.loads(out)
+    assert code == 0 and f["switches"] == 0 and not f["success"]
+    assert {p["osc.tonic"] for p in f["params_per_step"]} == {1.5}
+    assert f["baseline"] == d["baseline"]
+
+
+def test_rough_scenario_is_available_or_exits_2(capsys):
+    from qcmotion.control import rough
+
+    code, out, err = run(capsys, "control", "walker-cpg", "--scenario", "rough", "--steps",
+                         "20", "--json")
+    if hasattr(rough, "rough_scenario"):
+        d = json.loads(out)
+        assert code == 0 and set(d) == KEYS | {"baseline"}
+    else:
+        assert code == 2 and "rough" in err
