@@ -170,3 +170,22 @@ def test_bad_spec_names_the_field(walker, kw, field):
     base = {"grid": (("osc.tonic", (1.0,)),)}
     with pytest.raises(InputError, match=field):
         build_repertoire(walker, RepertoireSpec(**{**base, **kw}), progress=False)
+
+
+def test_direct_labels_when_every_sample_falls_at_once(walker):
+    """Regression: a set under which every sample falls in the first step labels them all
+    -1 (the benchmark's 64-set grid hit it: an empty batch after the first step)."""
+    from qcmotion.bodies.body import body_of
+    from qcmotion.core.simulate import batch_step_map
+
+    pd = walker.param_dict()
+    p = walker.param_vector()
+    g = gait_from(walker, pd, np.array(body_of(walker).section_point))
+    Z = np.repeat(g.z[None, :], 4, axis=0)
+    Z[:, 1] += np.array([1.5, 2.0, 2.5, 3.0])  # pitching backwards
+    Y0 = np.array([walker.section.lift(z, p) for z in Z])
+    _, _, S, _ = batch_step_map(walker, Y0, p[None, :], n=1)
+    assert np.all(S != 0)
+    labels = label_direct(walker, p, Z, g.z[None, :], np.ones(Z.shape[1]), 0.05, 40,
+                          Solver())
+    assert labels.tolist() == [-1, -1, -1, -1]

@@ -98,6 +98,8 @@ def label_direct(system: HybridSystem, p: np.ndarray, Z: np.ndarray,
         ok = S == 0
         Y[active[ok]] = Yn[ok]
         active = active[ok]
+        if active.size == 0:
+            break
         Zs = np.array([sec.project(y) for y in Y[active]]).reshape(len(active), -1) / scale
         d = np.max(np.abs(Zs[:, None, :] - T[None, :, :]), axis=2)
         near = np.argmin(d, axis=1)
