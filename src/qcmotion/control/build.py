@@ -110,7 +110,7 @@ def build_dataset(system: HybridSystem, spec: RepertoireSpec, part: Path, resume
 
     sec = system.section
     m, A, n = len(sec.free), spec.max_attractors, spec.n_sets
-    key = f"{spec.to_json()}|{model_digest(system)}|{__version__}"
+    key = spec.key(model_digest(system), __version__)
     g = open_partial(part, key, resume, (n, A, m, len(FEATURES), spec.n_samples))
     blob, sj = pack_system(system), spec.to_json()
     gaits = {"z": "{}_z", "feat": "{}_feat", "stable": "{}_stable"}
@@ -137,7 +137,7 @@ def build_dataset(system: HybridSystem, spec: RepertoireSpec, part: Path, resume
                    lambda i: (blob, sj, i, samples, Z[i][S[i] == 1], scale), n, workers,
                    client, progress, {"labels": "labels"})
     labels = np.asarray(g["labels"][:])
-    attrs = {"model": system.name, "model_digest": model_digest(system),
+    attrs = {"model": system.name, "model_digest": model_digest(system), "key": key,
              "qcmotion_version": __version__, "spec": sj, "seed": spec.seed,
              "basin_box": [list(map(float, b)) for b in box]}
     return assemble(system, spec, Z, F, S, ids, samples, scale, labels,

@@ -69,7 +69,8 @@ def continue_task(blob: bytes, spec_json: str, i: int, own: tuple, seeds: np.nda
     system = unpack_system(blob)
     spec = RepertoireSpec.from_json(spec_json)
     gaits = search(system, set_params(system, spec, i), np.random.SeedSequence(0),
-                   spec.n_starts, seeds=seeds, found=unpack_gaits(*own))
+                   spec.n_starts, seeds=seeds, found=unpack_gaits(*own),
+                   skip=spec.match_tol)
     return pack_gaits(gaits, spec.max_attractors, len(system.section.free))
 
 

@@ -2,10 +2,12 @@
 
 Candidates come from two sources: a few start states (the model's section point and
 seeded perturbations of it) walked a transient and refined by Newton
-(:meth:`~qcmotion.analysis.cycles.SectionMap.fixed_point`, exact step-map Jacobians), and
-the fixed points of neighbouring sets used directly as Newton seeds (which also finds
-unstable gaits that no walk settles on). A fixed point whose steps are shorter than
-1e-3 leg lengths is the walker at rest, not a gait. Features per gait: ``speed`` (m/s),
+(:meth:`~qcmotion.analysis.cycles.SectionMap.fixed_point`, step-map Jacobians by the
+variational equations), and the fixed points of neighbouring sets used directly as Newton
+seeds (which also finds unstable gaits that no walk settles on); a seed close to a gait
+found already is skipped (the walked starts that arrived at it; the neighbours' gaits
+that the matching joins to it). A fixed point whose steps are shorter than 1e-3 leg
+lengths is the walker at rest, not a gait. Features per gait: ``speed`` (m/s),
 ``step_length`` (m), ``cadence`` (steps per second = 1 / period), ``period`` (s),
 ``cost_of_transport`` and ``max_multiplier`` (largest |Floquet multiplier|).
 
@@ -27,7 +29,7 @@ from qcmotion.bodies.body import body_of
 from qcmotion.core.simulate import Solver, batch_step_map
 from qcmotion.core.system import HybridSystem
 
-__all__ = ["GaitAttractor", "FEATURES", "gait_from", "search", "SETTLE"]
+__all__ = ["GaitAttractor", "FEATURES", "gait_from", "search", "SETTLE", "WALKED"]
 
 FEATURES = ("speed", "step_length", "cadence", "period", "cost_of_transport",
             "max_multiplier")
@@ -37,6 +39,8 @@ SETTLE = 30
 
 #: Two fixed points are one when ``max |dz| / (1 + |z|)`` is below this.
 SAME = 1e-6
+#: A walked start this close (relative) to a gait found already has arrived there.
+WALKED = 1e-3
 
 
 @dataclass(frozen=True)
@@ -95,8 +99,8 @@ def gait_from(system: HybridSystem, pd: Mapping[str, float], z0: np.ndarray,
                          stability(mult) == "stable", feats)
 
 
-def _known(found: list[GaitAttractor], z: np.ndarray) -> bool:
-    return any(np.max(np.abs(a.z - z) / (1.0 + np.abs(a.z))) < SAME for a in found)
+def _known(found: list[GaitAttractor], z: np.ndarray, within: float = SAME) -> bool:
+    return any(np.max(np.abs(a.z - z) / (1.0 + np.abs(a.z))) < within for a in found)
 
 
 def _walked(system: HybridSystem, p: np.ndarray, starts: np.ndarray,
@@ -111,7 +115,7 @@ def _walked(system: HybridSystem, p: np.ndarray, starts: np.ndarray,
 
 def search(system: HybridSystem, pd: Mapping[str, float], seed: np.random.SeedSequence,
            n_starts: int, seeds: np.ndarray | None = None, found: list | None = None,
-           solver: Solver = Solver()) -> list[GaitAttractor]:
+           skip: float = WALKED, solver: Solver = Solver()) -> list[GaitAttractor]:
     """The gaits of set ``pd`` (see the module docstring).
 
     Arguments:
@@ -122,6 +126,9 @@ def search(system: HybridSystem, pd: Mapping[str, float], seed: np.random.SeedSe
         seeds: Newton seeds used directly (neighbours' fixed points), or None to walk
             the starts instead.
         found: gaits known already (kept; duplicates are dropped).
+        skip: no Newton from a seed within this relative distance of a gait found
+            already (a walked start that arrived; a neighbour's gait that the matching
+            will join to one of this set's).
 
     Returns:
         The gaits, stable ones first, then by increasing ``max_multiplier``.
@@ -134,7 +141,7 @@ def search(system: HybridSystem, pd: Mapping[str, float], seed: np.random.SeedSe
         pert = z0 + 0.05 * (1.0 + np.abs(z0)) * rng.standard_normal((n_starts - 1, z0.size))
         seeds = _walked(system, p, np.vstack([z0[None, :], pert]), solver)
     for z in seeds:
-        if _known(out, z):
+        if _known(out, z, skip):
             continue
         g = gait_from(system, pd, z, solver)
         if g is not None and not _known(out, g.z):

@@ -11,7 +11,8 @@ per feature (``speed``, ``step_length``, ``cadence``, ``period``, ``cost_of_tran
 ``(sample, coord)``; ``labels`` ``(set, sample)`` (attractor slot, -1 fall / none);
 ``tipping`` ``(set, to_set, outcome)``; ``scale`` ``(coord)`` (the standardization of
 labels and nearest neighbours). Attributes: ``model``, ``model_digest``,
-``qcmotion_version``, ``spec`` (JSON), ``grid`` (JSON), ``environment``, ``control``
+``qcmotion_version``, ``key`` (:meth:`~qcmotion.control.spec.RepertoireSpec.key`),
+``spec`` (JSON), ``grid`` (JSON), ``environment``, ``control``
 (JSON lists), ``seed``, ``basin_box`` (JSON).
 
 Example:

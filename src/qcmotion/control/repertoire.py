@@ -154,9 +154,7 @@ def _finished(out: Path, key: str) -> Repertoire | None:
         rep = load_repertoire(out)
     except InputError:
         return None
-    ds = rep.ds
-    same = f"{ds.attrs['spec']}|{ds.attrs['model_digest']}|{ds.attrs['qcmotion_version']}"
-    return rep if same == key else None
+    return rep if rep.ds.attrs.get("key") == key else None
 
 
 def build_repertoire(system: HybridSystem, spec: RepertoireSpec,
@@ -190,7 +188,7 @@ def build_repertoire(system: HybridSystem, spec: RepertoireSpec,
     spec.validate(system)
     check_sets(system, spec)
     workers = default_workers(workers)
-    key = f"{spec.to_json()}|{model_digest(system)}|{__version__}"
+    key = spec.key(model_digest(system), __version__)
     if out is not None:
         out = Path(out)
         if out.suffix != ".zarr":

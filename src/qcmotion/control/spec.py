@@ -26,7 +26,11 @@ import numpy as np
 
 from qcmotion.core.system import GuardSection, HybridSystem, InputError
 
-__all__ = ["RepertoireSpec", "parse_grid_item", "MAX_SETS", "MAX_BASIN_N"]
+__all__ = ["RepertoireSpec", "parse_grid_item", "MAX_SETS", "MAX_BASIN_N", "FORMAT"]
+
+#: Version of the repertoire computation: bumped whenever a code change alters the
+#: numbers, so cached and partial stores of an older build are not reused.
+FORMAT = 2
 
 #: Most parameter sets of one repertoire.
 MAX_SETS = 4096
@@ -184,10 +188,13 @@ class RepertoireSpec:
             d["basin_box"] = tuple(tuple(b) for b in d["basin_box"])
         return cls(**d)
 
+    def key(self, model_digest: str, version: str) -> str:
+        """What identifies a build: spec, model digest, qcmotion version, :data:`FORMAT`."""
+        return f"{self.to_json()}|{model_digest}|{version}|format {FORMAT}"
+
     def digest(self, model_digest: str, version: str) -> str:
-        """Hash of the spec, the model and the qcmotion version (cache key)."""
-        text = f"{self.to_json()}|{model_digest}|{version}"
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        """Hash of :meth:`key` (the cache file name)."""
+        return hashlib.sha256(self.key(model_digest, version).encode()).hexdigest()[:16]
 
 
 def parse_grid_item(text: str, system: HybridSystem) -> tuple[str, tuple[float, ...]]:
