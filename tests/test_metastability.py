@@ -215,3 +215,40 @@ def test_walker_chain_agrees_with_monte_carlo(cpg_gait):
           f"{e.details['metastable']:.1f}, beyond {ch.beyond:.2f}")
     assert 10 < mc.value < 300
     assert e.contains(mc.value) and mc.contains(e.value)
+
+
+class _Slopes:
+    """A stand-in generator whose normal draws are a given slope sequence."""
+
+    def __init__(self, slopes):
+        self.slopes = list(slopes)
+
+    def normal(self, mean, sigma, n):
+        return np.array([self.slopes.pop(0) for _ in range(n)])
+
+
+def test_rough_step_map_is_the_course_driver_with_per_step_slopes(cpg_gait):
+    """The step map's per-step slope is the course driver's: run_course with a schedule
+    setting `slope` at every crossing gives the same section states: the first step bit
+    for bit, the later ones to 1e-9 (the step map re-lifts each section state: the trailing
+    leg's angle from the feet-on-ground constraint, differing from the integrated one by
+    rounding, which the steps amplify)."""
+    from qcmotion.control.rough import rough_step_map
+    from qcmotion.core.course import Schedule, run_course
+
+    w, z0 = cpg_gait
+    slopes = [0.01, -0.015, 0.02, 0.0, -0.005, 0.012]
+    step = rough_step_map(w, sigma=0.01)
+    rng = _Slopes(slopes)
+    zs, z = [], z0[None, :]
+    for _ in slopes:
+        z, fell = step(z, rng)
+        assert not fell.any()
+        zs.append(z[0])
+    sched = Schedule(tuple(("step", k, {"slope": s}) for k, s in enumerate(slopes)))
+    c = run_course(w, w.section.lift(z0, w.param_vector(None)), steps=len(slopes),
+                   schedule=sched)
+    got = np.array([[float(c.steps[n].values[k + 1]) for n in w.section.free]
+                    for k in range(len(slopes))])
+    assert np.array_equal(got[0], zs[0])
+    assert np.max(np.abs(got - np.array(zs))) < 1e-9

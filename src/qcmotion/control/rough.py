@@ -1,15 +1,18 @@
-"""A walker on random rough terrain as a stochastic step map (for the mean first-passage
-time of :mod:`qcmotion.control.metastability` and :mod:`qcmotion.control.mfpt_chain`).
+"""A walker on random rough ground: its stochastic step map (for the mean first-passage
+time of :mod:`qcmotion.control.metastability` and :mod:`qcmotion.control.mfpt_chain`) and
+the ``rough`` scenario of ``qcm control`` (:func:`rough_scenario`).
 
 *Per-step slope noise*: every step is walked on ground of its own slope, drawn from
 ``N(mean, sigma)`` (rad, > 0 downhill, clipped to +-1.5 rad as
 :meth:`~qcmotion.bodies.terrain.Terrain.rough` clips), independently from step to step.
-The slope of a step is the parameter ``slope`` of that step's kernel call, as the course
-driver (:func:`qcmotion.core.course.run_course`) sets it from the segment under the stance
-foot; the section state after heel strike (slope frame) starts the next step. This is
-``Terrain.rough`` with one segment per step and its vertices under the feet at heel strike;
-the state stays Markov (the post-step section state is all the walker carries), which is
-what makes the mean first-passage time well defined (Byl & Tedrake 2009).
+The slope of a step is the parameter ``slope`` of that step's kernel call, and the section
+state after heel strike (slope frame) starts the next step: what
+:func:`~qcmotion.core.course.run_course` does with a schedule that sets ``slope`` at every
+crossing (tested: the same states to rounding). The post-step section state is all the
+walker carries, so the walk is a Markov chain and its mean first-passage time well defined
+(Byl & Tedrake 2009).
+``Terrain.rough`` with one segment per nominal step is the world-frame course closest to
+it (the demonstration course of the scenario).
 
 Every failure of a step (``fell``, ``hip-on-ground``, ``tension``, ``no-liftoff``, a
 singular system) and a step longer than ``t_max`` seconds is a *fall*: the absorbing state.
@@ -21,6 +24,17 @@ at every crossing the step's slope is drawn first (the controller sees the slope
 ground under its stance foot as ``params["slope"]``, as on a course), the controller picks
 the parameters, then the step is walked. The controller must decide from the
 ``CourseState`` alone (``step`` is 0 and ``t`` 0: a Markov step map has no clock).
+
+**Scenario.** Each entry starts on its own gait (a fixed set: its stable gait in the
+environment nearest the mean slope; the controller: the gait of the set its goal picks
+there) and walks on per-step random slopes. The figure of merit is the Monte-Carlo MFPT
+over ``runs`` runs censored at ``cap`` steps (Kaplan-Meier mean with a geometric tail,
+:func:`~qcmotion.control.metastability.km_mean`); all entries use the same ``seed``, so
+they meet the same slopes while they walk (common random numbers sharpen the comparison).
+The best fixed set is the one with the largest MFPT. Beside the figure, each entry reports
+one course on ``Terrain.rough(seed, ...)`` (one segment per nominal step of its start
+gait) walked for ``steps`` crossings: ``success`` (walked whole), ``steps``, ``distance``,
+``falls``, ``switches``, ``failure`` and ``params_per_step`` (DESIGN.md §6).
 
 Example:
     >>> from qcmotion.core.system import InputError
@@ -35,16 +49,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
-from qcmotion.control.metastability import StepMap
+from qcmotion.control.metastability import MFPT, StepMap, km_mean, monte_carlo
 from qcmotion.core.simulate import Solver, batch_step_map
 from qcmotion.core.system import InputError
 
-__all__ = ["rough_step_map", "T_MAX", "SLOPE_CLIP"]
+__all__ = ["rough_step_map", "rough_mfpt", "rough_scenario", "T_MAX", "SLOPE_CLIP", "SIGMA",
+           "RUNS", "CAP", "STEPS"]
 
 #: A step that takes longer than this (s) counts as a fall (the walker stopped).
 T_MAX = 5.0
@@ -62,11 +76,9 @@ def _check(sigma: float, mean: float, t_max: float) -> None:
 
 
 def _crossing(z: np.ndarray, y: np.ndarray, params: dict[str, float]) -> Any:
-    """What a course controller sees at a crossing (the ``CourseState`` fields)."""
-    try:
-        from qcmotion.core.course import CourseState
-    except ImportError:  # the course driver is not there: the same fields
-        return SimpleNamespace(step=0, t=0.0, z=z, y=y, params=params, x_world=0.0)
+    """What a course controller sees at a crossing."""
+    from qcmotion.core.course import CourseState
+
     return CourseState(step=0, t=0.0, z=z, y=y, params=params, x_world=0.0)
 
 
@@ -138,3 +150,141 @@ def rough_step_map(system, params: Mapping[str, float] | None = None, *, sigma: 
         return Zn, ~ok
 
     return step
+
+
+#: Default slope spread (rad): the default repertoire's fixed sets then fall after tens to
+#: about a hundred steps (docs/metastability.md).
+SIGMA = 0.02
+#: Default Monte-Carlo runs per entry and step cap per run.
+RUNS, CAP = 200, 1000
+#: Default crossings of the demonstration course.
+STEPS = 100
+
+
+def _gait_set(rep: Any, control: Mapping[str, float] | None, mean: float) -> int | None:
+    """The set with these control values (any, when None) whose environment is nearest
+    ``mean`` and which has a stable gait."""
+    best, pick = math.inf, None
+    for i in range(rep.n_sets):
+        p = rep.params(i)
+        if control is not None and any(abs(p[n] - v) > 1e-12 for n, v in control.items()):
+            continue
+        if not any(a.stable for a in rep.attractors(i)):
+            continue
+        d = sum(abs(p[n] - (mean if n == "slope" else p[n])) for n in rep.environment)
+        if d < best:
+            best, pick = d, i
+    return pick
+
+
+def _start(rep: Any, i: int) -> np.ndarray:
+    return np.asarray(next(a for a in rep.attractors(i) if a.stable).z, dtype=np.float64)
+
+
+def rough_mfpt(system, rep: Any, params: Mapping[str, float] | None = None, *,
+               controller: Any = None, sigma: float = SIGMA, mean: float = 0.0,
+               runs: int = RUNS, cap: int = CAP, seed: int = 0,
+               progress: bool = False) -> tuple[MFPT | None, dict[str, float], int | None]:
+    """Monte-Carlo MFPT of one fixed set (``params``) or of ``controller`` (a
+    :class:`~qcmotion.control.controller.QualitativeController`: it starts on the gait of
+    its ``target`` set at the mean slope).
+
+    Returns:
+        ``(MFPT or None, start control values, start set)``; None and None when there is
+        no stable gait to start on.
+    """
+    pd = system.param_dict(dict(params or {}))
+    control = {n: float(pd[n]) for n in rep.control}
+    env = {n: (mean if n == "slope" else float(pd[n])) for n in rep.environment}
+    i = (controller.target(env) if controller is not None
+         else _gait_set(rep, control, mean))
+    if i is None:
+        return None, control, None
+    control = {n: float(rep.params(i)[n]) for n in rep.control}
+    z0 = _start(rep, i)
+    if controller is not None:
+        z0 = np.concatenate([z0, [control[n] for n in rep.control]])
+    step = rough_step_map(system, dict(pd, **control), sigma=sigma, mean=mean,
+                          controller=controller,
+                          control=rep.control if controller is not None else ())
+    fp = monte_carlo(step, z0, runs=runs, cap=cap, seed=seed, progress=progress)
+    return km_mean(fp, seed=seed), control, i
+
+
+def _course(system, rep, params, control, i, controller, sigma, mean, seed, steps,
+            figure) -> dict:
+    """One demonstration course on ``Terrain.rough`` (one segment per nominal step of the
+    start gait) as the ``qcm control`` keys."""
+    from qcmotion.bodies.terrain import Terrain
+    from qcmotion.control.scenarios import outcome
+    from qcmotion.core.course import run_course
+
+    x0, seg = None, 0.1
+    if i is not None:
+        gait = next(a for a in rep.attractors(i) if a.stable)
+        seg = float(gait.features.get("step_length") or seg)
+        pv = system.param_vector(dict(params, **control))
+        x0 = np.asarray(system.section.lift(np.asarray(gait.z), pv), dtype=np.float64)
+    terrain = Terrain.rough(seed, length=1.5 * steps * seg, segment=seg, sigma=sigma,
+                            mean=mean, start=0.5 * seg)
+    c = run_course(system, x0, dict(params, **control), steps=steps, controller=controller,
+                   terrain=terrain)
+    ok = c.failure is None and int(c.n_steps) >= steps
+    return outcome(c, tuple(rep.control), control, figure, ok).to_json()
+
+
+def rough_scenario(system, rep: Any, params: Mapping[str, float] | None = None, *,
+                   seed: int = 0, steps: int | None = None,
+                   fixed: Mapping[str, float] | None = None,
+                   sigma: float = SIGMA, mean: float = 0.0, runs: int = RUNS,
+                   cap: int = CAP, goal: str = "survive", progress: bool = False) -> dict:
+    """The ``qcm control --scenario rough`` JSON (module docstring).
+
+    Arguments:
+        system: the walker.
+        rep: its repertoire.
+        params: parameter overrides (the controller's start values of the others).
+        seed: seed of the slopes (Monte Carlo and the demonstration terrain).
+        steps: crossings of the demonstration course (default :data:`STEPS`).
+        fixed: control values of one fixed set to run instead of the controller (None:
+            the controller).
+        sigma, mean: the slopes' spread and mean (rad).
+        runs, cap: Monte-Carlo runs per entry and steps per run.
+        goal: the controller's goal.
+        progress: progress bars.
+
+    Returns:
+        ``{"success", "steps", "distance", "falls", "switches", "failure",
+        "figure_of_merit", "params_per_step", "baseline": {same keys}}``;
+        ``figure_of_merit`` is the MFPT in steps.
+
+    Raises:
+        InputError: an argument out of range, a repertoire without any stable gait.
+    """
+    from qcmotion.control.controller import QualitativeController
+    from qcmotion.control.scenarios import fixed_sets
+
+    params = dict(params or {})
+    steps = STEPS if steps is None else steps
+    if not (isinstance(steps, int) and steps >= 1):
+        raise InputError(f"steps = {steps!r} must be an integer >= 1")
+    kw = dict(sigma=sigma, mean=mean, runs=runs, cap=cap, seed=seed, progress=progress)
+    best = None
+    for ctl in fixed_sets(rep):
+        res = rough_mfpt(system, rep, dict(params, **ctl), **kw)
+        if res[0] is not None and (best is None or res[0].value > best[0].value):
+            best = res
+    if best is None:
+        raise InputError("the repertoire has no fixed set with a stable gait to start on")
+    if fixed is not None:
+        main = rough_mfpt(system, rep, dict(params, **fixed), **kw)
+    else:
+        main = rough_mfpt(system, rep, params, **kw,
+                          controller=QualitativeController(rep, goal))
+    out = []
+    for (e, control, i), c in ((main, None if fixed is not None else
+                                QualitativeController(rep, goal)), (best, None)):
+        fig = None if e is None else float(e.value)
+        out.append(_course(system, rep, params, control, i, c, sigma, mean, seed, steps,
+                           fig))
+    return dict(out[0], baseline=out[1])
