@@ -10,9 +10,9 @@ state after heel strike (slope frame) starts the next step: what
 :func:`~qcmotion.core.course.run_course` does with a schedule that sets ``slope`` at every
 crossing (tested: the same states to rounding). The post-step section state is all the
 walker carries, so the walk is a Markov chain and its mean first-passage time well defined
-(Byl & Tedrake 2009).
-``Terrain.rough`` with one segment per nominal step is the world-frame course closest to
-it (the demonstration course of the scenario).
+(Byl & Tedrake 2009). It is milder than a world-frame polyline of the same slopes
+(``Terrain.rough``): there the footholds also differ in height, and walkers fall much
+sooner (docs/metastability.md).
 
 Every failure of a step (``fell``, ``hip-on-ground``, ``tension``, ``no-liftoff``, a
 singular system) and a step longer than ``t_max`` seconds is a *fall*: the absorbing state.
@@ -32,9 +32,10 @@ over ``runs`` runs censored at ``cap`` steps (Kaplan-Meier mean with a geometric
 :func:`~qcmotion.control.metastability.km_mean`); all entries use the same ``seed``, so
 they meet the same slopes while they walk (common random numbers sharpen the comparison).
 The best fixed set is the one with the largest MFPT. Beside the figure, each entry reports
-one course on ``Terrain.rough(seed, ...)`` (one segment per nominal step of its start
-gait) walked for ``steps`` crossings: ``success`` (walked whole), ``steps``, ``distance``,
-``falls``, ``switches``, ``failure`` and ``params_per_step`` (DESIGN.md §6).
+one course of the same process (``run_course`` with the seeded per-step slopes of
+:func:`course_slopes` as a schedule) walked for ``steps`` crossings: ``success`` (walked
+whole), ``steps``, ``distance``, ``falls``, ``switches``, ``failure`` and
+``params_per_step`` (DESIGN.md §6).
 
 Example:
     >>> from qcmotion.core.system import InputError
@@ -57,8 +58,8 @@ from qcmotion.control.metastability import MFPT, StepMap, km_mean, monte_carlo
 from qcmotion.core.simulate import Solver, batch_step_map
 from qcmotion.core.system import InputError
 
-__all__ = ["rough_step_map", "rough_mfpt", "rough_scenario", "T_MAX", "SLOPE_CLIP", "SIGMA",
-           "RUNS", "CAP", "STEPS"]
+__all__ = ["rough_step_map", "rough_mfpt", "rough_scenario", "course_slopes", "T_MAX",
+           "SLOPE_CLIP", "SIGMA", "RUNS", "CAP", "STEPS"]
 
 #: A step that takes longer than this (s) counts as a fall (the walker stopped).
 T_MAX = 5.0
@@ -211,26 +212,40 @@ def rough_mfpt(system, rep: Any, params: Mapping[str, float] | None = None, *,
     return km_mean(fp, seed=seed), control, i
 
 
+def course_slopes(seed: int, steps: int, sigma: float, mean: float = 0.0):
+    """The per-step slopes of a demonstration course as a ``Schedule`` (``slope`` set at
+    every crossing ``0 .. steps - 1``; seeded).
+
+    Example:
+        >>> course_slopes(0, 3, 0.0, 0.01).changes[2]
+        ('step', 2, {'slope': 0.01})
+    """
+    from qcmotion.core.course import Schedule
+
+    draws = np.clip(np.random.default_rng(seed).normal(mean, sigma, steps), -SLOPE_CLIP,
+                    SLOPE_CLIP)
+    return Schedule(tuple(("step", k, {"slope": float(v)}) for k, v in enumerate(draws)))
+
+
 def _course(system, rep, params, control, i, controller, sigma, mean, seed, steps,
             figure) -> dict:
-    """One demonstration course on ``Terrain.rough`` (one segment per nominal step of the
-    start gait) as the ``qcm control`` keys."""
-    from qcmotion.bodies.terrain import Terrain
+    """One demonstration course (per-step slopes, :func:`course_slopes`) from the start
+    gait, as the ``qcm control`` keys."""
     from qcmotion.control.scenarios import outcome
     from qcmotion.core.course import run_course
 
-    x0, seg = None, 0.1
+    x0 = None
     if i is not None:
         gait = next(a for a in rep.attractors(i) if a.stable)
-        seg = float(gait.features.get("step_length") or seg)
         pv = system.param_vector(dict(params, **control))
         x0 = np.asarray(system.section.lift(np.asarray(gait.z), pv), dtype=np.float64)
-    terrain = Terrain.rough(seed, length=1.5 * steps * seg, segment=seg, sigma=sigma,
-                            mean=mean, start=0.5 * seg)
     c = run_course(system, x0, dict(params, **control), steps=steps, controller=controller,
-                   terrain=terrain)
+                   schedule=course_slopes(seed, steps, sigma, mean), t_max=T_MAX)
     ok = c.failure is None and int(c.n_steps) >= steps
-    return outcome(c, tuple(rep.control), control, figure, ok).to_json()
+    out = outcome(c, tuple(rep.control), control, figure, ok).to_json()
+    out["switches"] = sum(e["kind"] == "switch" and e.get("by") == "controller"
+                          for e in c.events)  # the schedule's slope changes are no switch
+    return out
 
 
 def rough_scenario(system, rep: Any, params: Mapping[str, float] | None = None, *,
