@@ -27,8 +27,8 @@ from qcmotion.core.interrupt import sigint_guard
 from qcmotion.core.simulate import Solver, batch_step_map
 from qcmotion.core.system import GuardSection, HybridSystem, InputError
 
-__all__ = ["gait", "start_state", "validate_start", "asymmetric", "converging_fraction",
-           "FAILURES"]
+__all__ = ["gait", "gait_on_course", "start_state", "validate_start", "asymmetric",
+           "converging_fraction", "FAILURES"]
 
 #: ``failure`` names of :func:`gait` beyond the model's own (falls, kernel statuses): the
 #: simulated steps did not fall, but there is no stable gait to walk.
@@ -161,6 +161,37 @@ def gait(system: HybridSystem, params: Mapping[str, float] | None = None,
     """
     with sigint_guard():  # Ctrl-C inside a kernel's Python callback: a clean interrupt
         return _gait(system, params, x0, steps, solver, tol)
+
+
+def gait_on_course(system: HybridSystem, params: Mapping[str, float] | None,
+                   x0: Mapping[str, float] | None, steps: int, course: Mapping,
+                   solver: Solver = Solver()) -> dict:
+    """:func:`gait` with the ``steps`` walked on a course (``qcm gait --terrain/--push/
+    --schedule``): ``steps_walked`` and ``failure`` are the course's
+    (:func:`qcmotion.core.course.run_course` with the keywords ``course``); the gait
+    (fixed point, multipliers, period, speed ...) is that of the parameters in effect at
+    the course's end (on terrain: the plane of the last stance segment's slope), found by
+    Newton from the last section state. Same keys as :func:`gait`.
+    """
+    from qcmotion.core.course import run_course
+
+    _require_walker(system)
+    y = start_state(system, system.param_vector(params), x0)
+    c = run_course(system, y, params, steps=steps, solver=solver, **course)
+    n = c.n_steps
+    end = dict(params or {})
+    for name in c.steps.data_vars:
+        if name in system.param_names:
+            end[name] = float(c.steps[name].values[n])
+    z_end = {s: float(c.steps[s].values[n]) for s in system.section.free}
+    try:
+        out = gait(system, end, z_end, steps=1, solver=solver)
+    except InputError:  # the last state cannot be lifted: search from the default start
+        out = gait(system, end, None, steps=1, solver=solver)
+    out["steps_walked"] = n
+    out["failure"] = c.failure or (out["failure"] if n == steps else None)
+    out["walks"] = bool(c.failure is None and n == steps and out["stable"])
+    return out
 
 
 def _gait(system, params, x0, steps, solver, tol) -> dict:

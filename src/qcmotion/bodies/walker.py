@@ -139,10 +139,14 @@ class WalkerSystem(WalkerCourse, BodySystem):
         return geo.gait_features(Y, T, values)
 
     def frames(self, ds, values: Mapping[str, float]) -> dict[str, np.ndarray]:
-        """See :func:`qcmotion.bodies.walker_geometry.frames` (``ds``: a trajectory)."""
+        """See :func:`qcmotion.bodies.walker_geometry.frames` (``ds``: a trajectory; a
+        course's has per-row stance frames ``frame_x``, ``frame_y``, ``frame_slope``)."""
         rows = np.stack([np.asarray(ds[s].values, dtype=np.float64) for s in self.states],
                         axis=1)
-        return geo.frames(np.asarray(ds["time"].values), rows, values)
+        fr = None
+        if "frame_slope" in ds:
+            fr = tuple(np.asarray(ds[n].values) for n in ("frame_x", "frame_y", "frame_slope"))
+        return geo.frames(np.asarray(ds["time"].values), rows, values, fr)
 
 
 def walker_params(slope: float, hip_mass: float = 0.0) -> list[Param]:

@@ -100,33 +100,50 @@ def _world(slope: float) -> np.ndarray:
     return np.array([[np.cos(slope), np.sin(slope)], [-np.sin(slope), np.cos(slope)]])
 
 
-def frames(time: np.ndarray, rows: Rows, pd: Values) -> dict[str, np.ndarray]:
+def frames(time: np.ndarray, rows: Rows, pd: Values,
+           frame: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+           ) -> dict[str, np.ndarray]:
     """World-frame joint positions and contact point of a walker trajectory.
 
     The slope frame (x downhill, y along the slope normal) is rotated by the slope so
-    that downhill points down-right.
+    that downhill points down-right; on a course (``frame``) each row has its own stance
+    frame (origin and slope).
 
     Arguments:
         time: sample times ``(n,)``.
         rows: states ``(n, n_states)``.
         pd: parameter values.
+        frame: per-row ``(origin x, origin y, slope)`` of the stance frame (a course's
+            ``frame_x``, ``frame_y``, ``frame_slope``); None: the plane of ``pd['slope']``
+            through the origin.
 
     Returns:
-        ``time``, ``slope``, ``hip`` (n, 2), per leg ``left`` / ``right`` (foot-arc
-        centres, n x 2), ``left_phi`` / ``right_phi`` (leg angles), ``left_r`` /
-        ``right_r`` (foot radii), ``contact`` (stance foot contact point, n x 2) and
-        ``stance_side`` (0 = left).
+        ``time``, ``slope`` (a number, or per row on a course), ``hip`` (n, 2), per leg
+        ``left`` / ``right`` (foot-arc centres, n x 2), ``left_phi`` / ``right_phi`` (leg
+        angles), ``left_r`` / ``right_r`` (foot radii), ``contact`` (stance foot contact
+        point, n x 2) and ``stance_side`` (0 = left).
     """
-    g = float(pd["slope"])
-    R = _world(g)
+    if frame is None:
+        g = float(pd["slope"])
+        R = _world(g)
+
+        def world(v):
+            return v @ R.T
+    else:
+        ox, oy, g = (np.asarray(a, dtype=np.float64) for a in frame)
+        c, s_ = np.cos(g), np.sin(g)
+
+        def world(v):
+            return np.stack([ox + c * v[:, 0] + s_ * v[:, 1], oy - s_ * v[:, 0] + c * v[:, 1]],
+                            axis=1)
     hip = np.stack([hip_x(rows, pd), hip_y(rows, pd)], axis=1)
     contact = np.stack([stance_contact_x(rows, pd), np.zeros(len(rows))], axis=1)
-    out = {"time": np.asarray(time, dtype=np.float64), "slope": g, "hip": hip @ R.T,
-           "contact": contact @ R.T, "stance_side": rows[:, 5].copy()}
+    out = {"time": np.asarray(time, dtype=np.float64), "slope": g, "hip": world(hip),
+           "contact": world(contact), "stance_side": rows[:, 5].copy()}
     for side, phi in (("left", phi_left(rows, pd)), ("right", phi_right(rows, pd))):
         lr = pd[f"leg_length_{side}"] - pd[f"foot_radius_{side}"]
         centre = hip + lr * np.stack([np.sin(phi), -np.cos(phi)], axis=1)
-        out[side] = centre @ R.T
+        out[side] = world(centre)
         out[f"{side}_phi"] = phi
         out[f"{side}_r"] = float(pd[f"foot_radius_{side}"])
     return out

@@ -4,7 +4,9 @@ Options: the model argument with ``--set`` / ``--x0`` / ``--json`` (:func:`add_c
 :func:`model_from_args`, :func:`start_state_from`), the solver (:func:`add_solver_args`),
 ``--seed`` (:func:`add_seed`), ``--box`` (:func:`add_box`, :func:`parse_box`), ``--out``
 with ``--overwrite`` (:func:`add_out`, checked before any work by :func:`check_out`), and
-the size bounds of :data:`LIMITS` (:func:`bounded_int`).
+the size bounds of :data:`LIMITS` (:func:`bounded_int`), and the course options
+``--terrain`` / ``--push`` / ``--schedule`` (:func:`add_course_args`,
+:func:`course_from_args`; docs/courses.md).
 Bad values raise :class:`qcmotion.core.system.InputError` (exit 2, one line); argparse
 errors exit 2 with one line too. This module imports nothing heavy, so ``qcm --help``
 stays fast.
@@ -25,7 +27,7 @@ from collections.abc import Mapping, Sequence
 
 __all__ = ["LIMITS", "add_common", "add_solver_args", "solver_from_args", "add_seed",
            "add_out", "check_out", "add_box", "bounded_int", "bounded_float", "pairs", "parse_box",
-           "model_from_args", "start_state_from"]
+           "model_from_args", "start_state_from", "add_course_args", "course_from_args"]
 
 #: Documented upper bounds of work and memory per option (docs/cli.md, "Bounds").
 LIMITS: dict[str, int] = {
@@ -237,3 +239,47 @@ def start_state_from(system, params: Mapping[str, float] | None,
         return start_state(system, system.param_vector(params), x0)
     body.validate_state(system.state_vector(dict(x0) if x0 else None), params)
     return dict(x0) if x0 else None
+
+
+def add_course_args(p: argparse.ArgumentParser) -> None:
+    """``--terrain "X:SLOPE,..."``, ``--push "step=K,px=P,py=P"`` and ``--schedule
+    "step=K,NAME=V,..."`` (the last two repeatable; docs/courses.md)."""
+    p.add_argument("--terrain", default=None, metavar="X:SLOPE,...",
+                   help="walkers: ground polyline, slope (rad, > 0 downhill) from each x (m) on")
+    p.add_argument("--push", action="append", default=[], metavar="step=K,px=P,py=P",
+                   help="impulse on the hip (N s; world frame) at crossing K or time t=T "
+                        "(repeatable; walkers)")
+    p.add_argument("--schedule", action="append", default=[], metavar="step=K,NAME=V",
+                   help="parameter change from crossing K or time t=T on (repeatable)")
+
+
+def course_from_args(args: argparse.Namespace) -> dict | None:
+    """The ``terrain`` / ``pushes`` / ``schedule`` keywords of
+    :func:`qcmotion.core.course.run_course` from :func:`add_course_args` options, or None
+    when none is given. Bad strings raise :class:`InputError` naming the option.
+
+    Example:
+        >>> import argparse
+        >>> p = argparse.ArgumentParser(); add_course_args(p)
+        >>> kw = course_from_args(p.parse_args(["--push", "step=2,px=0.1"]))
+        >>> kw["pushes"][0].px, kw["terrain"]
+        (0.1, None)
+    """
+    from qcmotion.core.system import InputError
+
+    terrain_text = getattr(args, "terrain", None)
+    push_texts = getattr(args, "push", None) or []
+    sched_texts = getattr(args, "schedule", None) or []
+    if terrain_text is None and not push_texts and not sched_texts:
+        return None
+    from qcmotion.bodies.terrain import Terrain
+    from qcmotion.core.course import Push, Schedule
+
+    terrain = None
+    if terrain_text is not None:
+        try:
+            terrain = Terrain.parse(terrain_text)
+        except InputError as exc:
+            raise _bad(f"--terrain {terrain_text!r}: {exc}") from None
+    return {"terrain": terrain, "pushes": [Push.parse(t) for t in push_texts],
+            "schedule": Schedule.parse(sched_texts) if sched_texts else None}

@@ -1,7 +1,9 @@
 """``qcm export MODEL --format bvh|csv|netcdf --out FILE``: simulate a model and write its
 motion for other tools (BVH for walkers; CSV / NetCDF with units and parameters).
 
-Walkers start from section coordinates lifted to double support (as ``qcm gait``).
+Walkers start from section coordinates lifted to double support (as ``qcm gait``). With
+``--terrain`` / ``--push`` / ``--schedule`` the motion is that course's trajectory
+(docs/courses.md); a BVH of a walk over terrain needs ``--frame world``.
 
 Example:
     >>> import argparse
@@ -15,7 +17,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from qcmotion.commands._args import LIMITS, add_common, add_out, bounded_float
+from qcmotion.commands._args import LIMITS, add_common, add_course_args, add_out, bounded_float
 
 NAME = "export"
 HELP = "simulate a model and export its motion (BVH for animators, CSV, NetCDF)"
@@ -37,12 +39,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="BVH length units per metre (100: centimetres)")
     p.add_argument("--frame", choices=["slope", "world"], default="slope",
                    help="BVH axes: along the slope, or world (horizontal ground X)")
+    add_course_args(p)
 
 
 def run(args: argparse.Namespace) -> int:
     """Simulate and write the file; prints where (JSON with ``--json``)."""
     from qcmotion.bodies.body import body_of
-    from qcmotion.commands._args import check_out, model_from_args, pairs, start_state_from
+    from qcmotion.commands._args import (
+        check_out,
+        course_from_args,
+        model_from_args,
+        pairs,
+        start_state_from,
+    )
     from qcmotion.commands._output import emit
     from qcmotion.core.simulate import simulate
     from qcmotion.core.system import InputError
@@ -61,7 +70,14 @@ def run(args: argparse.Namespace) -> int:
                          "walker or walker-cpg")
     check_out(args, (ext,))
     x0 = start_state_from(m, params, pairs(args.x0, "--x0"))
-    ds = simulate(m, x0=x0, params=params, t_end=args.t_end, dt=dt)
+    kw = course_from_args(args)
+    if kw is None:
+        ds = simulate(m, x0=x0, params=params, t_end=args.t_end, dt=dt)
+    else:
+        from qcmotion.core.course import run_course
+
+        ds = run_course(m, x0, params, steps=1_000_000, t_end=args.t_end, trajectory=True,
+                        dt=dt, **kw).trajectory
     if args.format == "bvh":
         path = write_bvh(ds, args.out, fps=args.fps, scale=args.scale, frame=args.frame)
     else:

@@ -31,7 +31,7 @@ import numpy as np
 
 from qcmotion.core.codegen import load_kernels
 from qcmotion.core.course_spec import Push, Schedule
-from qcmotion.core.course_trace import Trace, section_projector
+from qcmotion.core.course_trace import Records, Trace, section_projector
 from qcmotion.core.interrupt import deferred_sigint
 from qcmotion.core.simulate import Solver, _gdir, _section_args, simulate_arrays
 from qcmotion.core.system import STATUS_NO_EVENT, HybridSystem, InputError
@@ -40,6 +40,7 @@ __all__ = ["Push", "Schedule", "CourseState", "Controller", "Course", "run_cours
            "TERRAIN_OWNED"]
 
 _EMPTY_T = np.empty(0)
+_T_END = "t-end"
 #: Parameters a terrain sets (a schedule may not; a controller's values for them are ignored).
 TERRAIN_OWNED = ("slope",)
 
@@ -212,7 +213,7 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
                steps: int = 30, t_max: float = 200.0, schedule: Schedule | None = None,
                controller: Controller | None = None, pushes: Sequence[Push] = (),
                terrain=None, trajectory: bool = False, dt: float = 1 / 60,
-               solver: Solver = Solver()) -> Course:
+               solver: Solver = Solver(), t_end: float | None = None) -> Course:
     """Run ``steps`` section crossings with pushes, a schedule, a controller, terrain.
 
     Arguments:
@@ -231,6 +232,7 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
         trajectory: also return the trajectory (grid every ``dt`` s within each step).
         dt: output interval of the trajectory.
         solver: integrator settings.
+        t_end: stop at this time (s) even within a step (None: after ``steps`` crossings).
 
     Returns:
         :class:`Course`.
@@ -239,6 +241,9 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
     _check_inputs(system, params, schedule, controller, pushes, terrain, steps, t_max)
     trace = Trace(system) if trajectory else None
     run = _Run(system, params, terrain, solver, float(t_max), trace)
+    if t_end is not None and not (t_end > 0 and math.isfinite(t_end)):
+        raise InputError(f"t_end = {t_end} must be in (0, inf) s")
+    run.t_end = math.inf if t_end is None else float(t_end)
     y = system.state_vector(x0)
     if hasattr(system, "validate_state"):
         system.validate_state(y, run.values)
@@ -254,7 +259,7 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
             timed.append((float(when), 1, "switch", values))
     timed.sort(key=lambda e: (e[0], e[1]))
     project, free = section_projector(system)
-    rec = _Records(free)
+    rec = Records(free)
     t, k, failure = 0.0, 0, None
     while True:
         pushed = switched = False
@@ -283,8 +288,12 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
             break
         y_new, dt_step, failure, pre_post = _step(run, y, t, k, timed,
                                                   dt if trajectory else 0.0)
+        if failure == _T_END:  # the course's time is up within this step
+            failure, t = None, t + dt_step
+            break
         if failure is not None:
-            rec.row(run, k, t + dt_step, project(y_new), y_new, failure, False, False)
+            t += dt_step
+            rec.row(run, k, t, project(y_new), y_new, failure, False, False)
             break
         if terrain is not None and pre_post is not None:
             frame = system.course_advance(terrain, run.frame, run.values, *pre_post)
@@ -297,7 +306,7 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
         run.events.append({"kind": "fall", "step": k, "t": float(rec.t[-1]),
                            "failure": failure})
     ds = rec.dataset(system, run, failure, k)
-    traj = trace.dataset(run.values) if trace is not None else None
+    traj = (trace.dataset(run.values, failure or "ok", t) if trace is not None else None)
     return Course(ds, traj, sorted(run.events, key=lambda e: (e["t"], e["step"])))
 
 
@@ -317,7 +326,7 @@ def _step(run: _Run, y: np.ndarray, t: float, k: int, timed: list, dt_traj: floa
     while True:
         live = [e for e in timed if not _zero(e)]  # a zero push does not split the flow
         when = live[0][0] - t if live else math.inf
-        t_end = min(run.t_max, when)
+        t_end = min(run.t_max, when, run.t_end - t)
         _, _, ev_t, ev_k, ev_pre, ev_post, status, t_stop, y_stop = run.flow(
             y_cur, tau, t_end, dt_traj, t)
         while timed and _zero(timed[0]) and timed[0][0] - t <= t_stop:
@@ -327,6 +336,8 @@ def _step(run: _Run, y: np.ndarray, t: float, k: int, timed: list, dt_traj: floa
             return y_stop, t_stop, system.status_name(status), None
         if _crossed(system, ev_k):
             return y_stop, t_stop, None, (ev_pre[-1].copy(), ev_post[-1].copy())
+        if t_stop >= run.t_end - t:
+            return y_stop, t_stop, _T_END, None
         if t_end == run.t_max or t_stop < t_end:
             return y_stop, t_stop, "no-event", None
         tau, y_cur = t_stop, y_stop
@@ -348,43 +359,3 @@ def _crossed(system: HybridSystem, ev_k: np.ndarray) -> bool:
     sec = system.section
     g = getattr(sec, "guard", -1)
     return bool(np.any(ev_k == g))
-
-
-class _Records:
-    """Per-crossing rows of :attr:`Course.steps`."""
-
-    def __init__(self, free):
-        self.free = tuple(free)
-        self.t, self.z, self.xw, self.yw, self.slope = [], [], [], [], []
-        self.status, self.pushed, self.switched, self.params = [], [], [], []
-
-    def row(self, run: _Run, k, t, z, y, status, pushed, switched) -> None:
-        xw, yw = run.position(y)
-        self.t.append(float(t))
-        self.z.append(np.asarray(z, dtype=np.float64))
-        self.xw.append(float(xw))
-        self.yw.append(float(yw))
-        self.slope.append(float(run.values.get("slope", math.nan)))
-        self.status.append(status)
-        self.pushed.append(bool(pushed))
-        self.switched.append(bool(switched))
-        self.params.append(dict(run.values))
-
-    def dataset(self, system, run: _Run, failure, n_steps):
-        import xarray as xr
-
-        Z = np.array(self.z)
-        data = {"t": ("step", np.array(self.t), {"units": "s"})}
-        for i, name in enumerate(self.free):
-            data[name] = ("step", Z[:, i], {"units": system.state_units.get(name, "1")})
-        data["x_world"] = ("step", np.array(self.xw), {"units": "m"})
-        data["y_world"] = ("step", np.array(self.yw), {"units": "m"})
-        data["slope"] = ("step", np.array(self.slope), {"units": "rad"})
-        data["status"] = ("step", np.array(self.status, dtype=object).astype(str))
-        data["pushed"] = ("step", np.array(self.pushed))
-        data["switched"] = ("step", np.array(self.switched))
-        for name in sorted(run.changed - {"slope"}):
-            data[name] = ("step", np.array([p[name] for p in self.params]),
-                          {"units": system.param(name).unit})
-        attrs = {"model": system.name, "n_steps": int(n_steps), "failure": failure or ""}
-        return xr.Dataset(data, coords={"step": np.arange(len(self.t))}, attrs=attrs)

@@ -1,5 +1,6 @@
-"""The trajectory of a course (:func:`qcmotion.core.course.run_course`): its kernel calls'
-grids and events merged per call, concatenated over the steps, in absolute time.
+"""Records of a course (:func:`qcmotion.core.course.run_course`): the per-crossing rows
+(:class:`Records`) and the trajectory (:class:`Trace`: the kernel calls' grids and events
+merged per call, concatenated over the steps, in absolute time).
 
 Example:
     >>> from qcmotion.models import get_model
@@ -10,11 +11,13 @@ Example:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from qcmotion.core.system import GuardSection, HybridSystem
 
-__all__ = ["Trace", "section_projector"]
+__all__ = ["Trace", "Records", "section_projector"]
 
 
 def section_projector(system: HybridSystem):
@@ -33,6 +36,7 @@ class Trace:
     def __init__(self, system: HybridSystem):
         self.system = system
         self.parts: list[tuple] = []
+        self.events: list[tuple[float, int]] = []
 
     def add(self, out: tuple, t_start: float, values: dict, frame) -> None:
         """One kernel call's ``simulate_arrays`` result ``out``, its step starting at
@@ -45,8 +49,10 @@ class Trace:
         order = np.lexsort((kind, times))
         times, rows, kind = times[order], rows[order], kind[order]
         self.parts.append((times + t_start, rows, kind, dict(values), frame))
+        self.events += [(float(te) + t_start, int(ke)) for te, ke in zip(ev_t, ev_k,
+                                                                         strict=True)]
 
-    def dataset(self, values: dict):
+    def dataset(self, values: dict, status: str, t_stop: float):
         """The ``xarray.Dataset`` over ``time`` (states, outputs, ``is_event``, the hip's
         world ``x_world``/``y_world`` and the frame ``frame_x``/``frame_y``/
         ``frame_slope`` where the body has them, ``step``: the kernel call's index)."""
@@ -75,7 +81,52 @@ class Trace:
                 data[name] = ("time", np.concatenate([np.full(len(p[0]), f[j])
                                                       for p, f in zip(self.parts, fr,
                                                                       strict=True)]))
-        attrs = {"model": sys_.name, "n_events": int(np.sum(kind == 1))}
+        data["event_time"] = ("event", np.array([e[0] for e in self.events]), {"units": "s"})
+        data["event_guard"] = ("event", np.array(
+            [sys_.guards[e[1]].name if e[1] >= 0 else "section" for e in self.events],
+            dtype=object).astype(str))
+        attrs = {"model": sys_.name, "n_events": len(self.events), "status": status,
+                 "t_stop": float(t_stop)}
         for k_, v in values.items():
             attrs[f"param:{k_}"] = v
         return xr.Dataset(data, coords={"time": ("time", times, {"units": "s"})}, attrs=attrs)
+
+
+class Records:
+    """Per-crossing rows of :attr:`Course.steps`."""
+
+    def __init__(self, free):
+        self.free = tuple(free)
+        self.t, self.z, self.xw, self.yw, self.slope = [], [], [], [], []
+        self.status, self.pushed, self.switched, self.params = [], [], [], []
+
+    def row(self, run, k, t, z, y, status, pushed, switched) -> None:
+        xw, yw = run.position(y)
+        self.t.append(float(t))
+        self.z.append(np.asarray(z, dtype=np.float64))
+        self.xw.append(float(xw))
+        self.yw.append(float(yw))
+        self.slope.append(float(run.values.get("slope", math.nan)))
+        self.status.append(status)
+        self.pushed.append(bool(pushed))
+        self.switched.append(bool(switched))
+        self.params.append(dict(run.values))
+
+    def dataset(self, system, run, failure, n_steps):
+        import xarray as xr
+
+        Z = np.array(self.z)
+        data = {"t": ("step", np.array(self.t), {"units": "s"})}
+        for i, name in enumerate(self.free):
+            data[name] = ("step", Z[:, i], {"units": system.state_units.get(name, "1")})
+        data["x_world"] = ("step", np.array(self.xw), {"units": "m"})
+        data["y_world"] = ("step", np.array(self.yw), {"units": "m"})
+        data["slope"] = ("step", np.array(self.slope), {"units": "rad"})
+        data["status"] = ("step", np.array(self.status, dtype=object).astype(str))
+        data["pushed"] = ("step", np.array(self.pushed))
+        data["switched"] = ("step", np.array(self.switched))
+        for name in sorted(run.changed - {"slope"}):
+            data[name] = ("step", np.array([p[name] for p in self.params]),
+                          {"units": system.param(name).unit})
+        attrs = {"model": system.name, "n_steps": int(n_steps), "failure": failure or ""}
+        return xr.Dataset(data, coords={"step": np.arange(len(self.t))}, attrs=attrs)

@@ -181,10 +181,21 @@ def bvh_text(ds, fps: float = 30.0, hip: tuple[str, str] = ("hip_x", "hip_y"),
     if missing:
         raise InputError(f"trajectory has no {', '.join(missing)}: BVH export needs a walker "
                          "(walker, walker-cpg)")
+    course = "frame_slope" in ds and "x_world" in ds  # a course: per-row stance frames
+    if course:
+        need += ["x_world", "y_world", "frame_slope"]
+        g_all = np.asarray(ds["frame_slope"].values)
+        if frame == "slope" and g_all.size and np.ptp(g_all) > 0.0:
+            raise InputError("--frame slope: this course's terrain has several slopes, so it "
+                             "has no one slope frame; use --frame world")
     ft, v = resample(ds, need, fps)
     x, y = v[hip[0]], v[hip[1]]
     rot = 0.0
-    if frame == "world":
+    if course and frame == "world":
+        x, y = v["x_world"], v["y_world"]
+        for leg in legs:  # leg angles from the world vertical (roots not turned)
+            v[leg.angle] = v[leg.angle] - v["frame_slope"]
+    elif frame == "world":
         g = float(ds.attrs.get("param:slope", 0.0))
         x, y = x * math.cos(g) + y * math.sin(g), -x * math.sin(g) + y * math.cos(g)
         rot = -math.degrees(g)

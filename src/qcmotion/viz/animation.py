@@ -34,7 +34,7 @@ _LEFT, _RIGHT = "#1f77b4", "#d62728"
 
 def draw_walker(ax, fr: dict, i: int, artists: dict | None = None) -> dict:
     """Draw (or update) frame ``i`` of a legged body's ``frames`` output on ``ax``."""
-    g = fr["slope"]
+    g = fr["slope"][i] if np.ndim(fr["slope"]) else fr["slope"]
     th = np.linspace(-np.pi / 2 - 1.2, -np.pi / 2 + 1.2, 30)
     new = artists is None
     artists = artists or {}
@@ -104,30 +104,71 @@ def _label(ds, name: str) -> str:
     return f"{name} [{unit}]" if unit not in ("1", "") else name
 
 
-def _walker_figure(system: HybridSystem, ds, pd: Mapping[str, float]):
-    """Figure and frame-update function of a walker trajectory in the world frame."""
+def _walker_figure(system: HybridSystem, ds, pd: Mapping[str, float], terrain=None,
+                   events=()):
+    """Figure and frame-update function of a walker trajectory in the world frame (on a
+    course: the terrain polyline, pushes as arrows at the hip, switches as text)."""
     import matplotlib.pyplot as plt
 
     fr = body_of(system).frames(ds, pd)
     pts = np.concatenate([fr["hip"], fr["left"], fr["right"]])
     fig, ax = plt.subplots(figsize=(8, 3.6), constrained_layout=True)
     x_lo, x_hi = pts[:, 0].min() - 0.3, pts[:, 0].max() + 0.3
-    gx = np.array([x_lo, x_hi])
-    ax.plot(gx, -np.tan(fr["slope"]) * gx, color="0.3", lw=1.5)
-    ax.fill_between(gx, -np.tan(fr["slope"]) * gx, pts[:, 1].min() - 0.2, color="0.9")
+    if terrain is None:
+        gx = np.array([x_lo, x_hi])
+        gy = -np.tan(fr["slope"]) * gx
+        title = f"slope {pd['slope']:.3g} rad"
+    else:
+        inner = [x for x in terrain.xs if x_lo < x < x_hi]
+        gx = np.array([x_lo, *inner, x_hi])
+        gy = np.asarray(terrain.height(gx))
+        title = "terrain"
+    ax.plot(gx, gy, color="0.3", lw=1.5)
+    ax.fill_between(gx, gy, min(pts[:, 1].min(), gy.min()) - 0.2, color="0.9")
     ax.set_xlim(x_lo, x_hi)
-    ax.set_ylim(pts[:, 1].min() - 0.15, pts[:, 1].max() + 0.15)
+    ax.set_ylim(min(pts[:, 1].min(), gy.min()) - 0.15, pts[:, 1].max() + 0.15)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{system.name}: slope {pd['slope']:.3g} rad — {ds.attrs['status']}")
+    ax.set_title(f"{system.name}: {title} — {ds.attrs['status']}")
     art = draw_walker(ax, fr, 0)
     ax.legend(loc="upper right", fontsize=8)
-    return fig, lambda i: draw_walker(ax, fr, i, art)
+    marks = _course_marks(ax, fr["time"], fr["hip"], events)
+    return fig, lambda i: (draw_walker(ax, fr, i, art), marks(i))
 
 
-def _point_figure(system: HybridSystem, ds):
-    """Figure and update function: a ball over its ground, else a phase-plane point."""
+def _course_marks(ax, time: np.ndarray, anchor: np.ndarray | None, events, show: float = 0.6):
+    """Arrows for pushes (at ``anchor``, the hip; length 1 m per N s) and text for parameter
+    switches, each shown for ``show`` s after its time; returns the update function."""
+    evs = [e for e in events if e["kind"] in ("push", "switch")]
+    label = ax.text(0.02, 0.86, "", transform=ax.transAxes, fontsize=9, color="#2ca02c")
+    arrows: list = []
+
+    def update(i: int) -> None:
+        now = time[i]
+        live = [e for e in evs if 0.0 <= now - e["t"] <= show]
+        words = [", ".join(f"{k}={v:.3g}" for k, v in e["params"].items())
+                 for e in live if e["kind"] == "switch"]
+        words += [f"push ({e['px']:.3g}, {e['py']:.3g}) N s" for e in live if e["kind"] == "push"]
+        label.set_text("; ".join(words))
+        while arrows:
+            arrows.pop().remove()
+        if anchor is None:
+            return
+        for e in live:
+            if e["kind"] == "push":
+                h = anchor[i]
+                arrows.append(ax.annotate("", xy=(h[0], h[1]), xytext=(h[0] - e["px"],
+                                                                      h[1] - e["py"]),
+                                          arrowprops={"arrowstyle": "->", "color": "#2ca02c",
+                                                      "lw": 2}))
+
+    return update
+
+
+def _point_figure(system: HybridSystem, ds, events=()):
+    """Figure and update function: a ball over its ground, else a phase-plane point (on a
+    course, parameter switches shown as text)."""
     import matplotlib.pyplot as plt
 
     t = ds.time.values
@@ -142,10 +183,13 @@ def _point_figure(system: HybridSystem, ds):
         (ball_pt,) = ax.plot([0], [ds.x.values[0]], "o", ms=14, color=_LEFT)
         ax.set_ylabel(f"height [{ds['x'].attrs.get('units', 'm')}]")
 
+        marks = _course_marks(ax, t, None, events)
+
         def update(i):
             g_line.set_ydata([ground[i]] * 2)
             ball_pt.set_data([0], [ds.x.values[i]])
             txt.set_text(f"t = {t[i]:.2f} s")
+            marks(i)
 
         return fig, update
     a, b = system.states[0], system.states[1]
@@ -154,16 +198,20 @@ def _point_figure(system: HybridSystem, ds):
     ax.set_xlabel(_label(ds, a))
     ax.set_ylabel(_label(ds, b))
 
+    marks = _course_marks(ax, t, None, events)
+
     def update(i):
         pt.set_data([ds[a].values[i]], [ds[b].values[i]])
         txt.set_text(f"t = {t[i]:.2f} s")
+        marks(i)
 
     return fig, update
 
 
 def animate_model(system: HybridSystem, params: Mapping[str, float] | None,
                   x0: Mapping[str, float] | np.ndarray | None, out: str, steps: int = 12,
-                  t_end: float | None = None, fps: int = 30) -> str:
+                  t_end: float | None = None, fps: int = 30,
+                  course: Mapping | None = None) -> str:
     """Simulate and animate a model.
 
     Arguments:
@@ -175,6 +223,8 @@ def animate_model(system: HybridSystem, params: Mapping[str, float] | None,
         steps: walker steps (ignored for other models).
         t_end: duration; default: ``steps`` steps for walkers, 5 s otherwise.
         fps: frames per second (frames are sampled at 1/fps of simulated time).
+        course: ``terrain`` / ``pushes`` / ``schedule`` keywords of
+            :func:`qcmotion.core.course.run_course` (None: a plain simulation).
 
     Returns:
         The path written.
@@ -196,8 +246,18 @@ def animate_model(system: HybridSystem, params: Mapping[str, float] | None,
     duration = t_end or (60.0 if walker else 5.0)
     if duration * fps > MAX_FRAMES:
         raise InputError(f"duration x fps = {duration * fps:g} frames; at most {MAX_FRAMES}")
-    ds = simulate(system, x0=x0, params=pd, t_end=duration, dt=1.0 / fps,
-                  crossings=steps if walker and not t_end else 0)
+    events, terrain = (), None
+    if course:
+        from qcmotion.core.course import run_course
+
+        c = run_course(system, x0, params, steps=steps if walker and not t_end else 1_000_000,
+                       t_end=duration if (t_end or not walker) else None, trajectory=True,
+                       dt=1.0 / fps, **course)
+        ds, events, terrain = c.trajectory, c.events, course.get("terrain")
+    else:
+        ds = simulate(system, x0=x0, params=pd, t_end=duration, dt=1.0 / fps,
+                      crossings=steps if walker and not t_end else 0)
     ds = ds.isel(time=~ds.is_event.values)
-    fig, update = _walker_figure(system, ds, pd) if walker else _point_figure(system, ds)
+    fig, update = (_walker_figure(system, ds, pd, terrain, events) if walker
+                   else _point_figure(system, ds, events))
     return save_animation(fig, update, ds.sizes["time"], out, fps)
