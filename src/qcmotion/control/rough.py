@@ -217,7 +217,8 @@ def course_slopes(seed: int, steps: int, sigma: float, mean: float = 0.0):
     every crossing ``0 .. steps - 1``; seeded).
 
     Example:
-        >>> course_slopes(0, 3, 0.0, 0.01).changes[2]
+        >>> kind, k, values = course_slopes(0, 3, 0.0, 0.01).changes[2]
+        >>> kind, k, dict(values)
         ('step', 2, {'slope': 0.01})
     """
     from qcmotion.core.course import Schedule
