@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from qcmotion.bodies.terrain import Terrain
+from qcmotion.bodies.terrain import CourseFrame, Terrain
 from qcmotion.bodies.walker import leg_params
 from qcmotion.core.course import Push, Schedule, run_course
 from qcmotion.core.simulate import batch_step_map, simulate_arrays
@@ -146,27 +146,42 @@ def _rot(a):
     return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
 
 
-def test_impact_on_a_tilted_segment_conserves_angular_momentum_about_the_new_contact():
-    """A heel strike on the segment after a vertex (slope change 0.08): positions are
-    continuous through the re-expression (phi -> phi + A, hip rotated), and the angular
+@pytest.mark.parametrize("where", ["ahead", "behind"])
+def test_impact_on_a_tilted_segment_conserves_angular_momentum_about_the_new_contact(where):
+    """A heel strike on the segment after a vertex ahead (slope change 0.08), or on the
+    segment before the vertex 'behind' (placed ahead of the swing foot, so the foot lands
+    before it: change -0.08): positions are continuous through the re-expression (phi ->
+    phi + A, hip rotated), the driver's `advance` finds that segment, and the angular
     momentum about the new contact point is conserved (the plastic impact's invariant)."""
+    from qcmotion.bodies.walker_course import advance
+
     m = get_model("walker")
-    A = 0.08
-    p = m.param_vector({"com_offset": 0.01, "terrain.x1": 0.05, "terrain.d1": A})
+    if where == "ahead":
+        A, V = 0.08, np.array([0.05, 0.0])
+        p = m.param_vector({"com_offset": 0.01, "terrain.x1": 0.05, "terrain.d1": A})
+    else:
+        A, V = -0.08, np.array([0.3, 0.0])
+        p = m.param_vector({"com_offset": 0.01, "terrain.x0": 0.3, "terrain.d0": -A})
     y0 = np.array(m.x0)
     out = simulate_arrays(m, y0, p, 10.0, 10.0, crossings=1)
     assert out[6] == 0
     pre, post = out[4][-1], out[5][-1]
     k_pre, k_post = leg_params(m, p, int(pre[5])), leg_params(m, p, int(post[5]))
-    # the struck segment's frame: origin at the vertex (0.05, 0), turned by A
+    # the struck segment's frame: origin at the vertex V, turned by A
     R = _rot(A)
     b_pre = _bodies(pre, k_pre)
     b_post = _bodies(post, k_post)
     pos_post = [b_post[0][i] for i in (0, 2, 1)]  # the legs are relabelled at the strike
     for r_pre, r_post in zip(b_pre[0], pos_post, strict=True):  # same points in the world
-        assert np.allclose(R @ (r_pre - np.array([0.05, 0.0])), r_post, atol=1e-12)
+        assert np.allclose(R @ (r_pre - V), r_post, atol=1e-12)
     c_post = np.array([post[4] - k_post[6] * post[0], 0.0])
-    c_pre = np.array([0.05, 0.0]) + R.T @ c_post
+    c_pre = V + R.T @ c_post
+    t = Terrain((-1.0, float(V[0])), (0.0, A)) if where == "ahead" else \
+        Terrain((-1.0, float(V[0])), (A, 0.0))
+    f0 = CourseFrame(0.0, 0.0, 0.0, 0 if where == "ahead" else 1)
+    f1 = advance(t, f0, m.param_dict(dict(zip(m.param_names, p, strict=True))), pre, post)
+    assert (f1.segment, f1.ox, f1.oy) == (1 if where == "ahead" else 0, V[0], 0.0)
+    assert f1.slope == A
     L0, L1 = _L(c_pre, b_pre), _L(c_post, b_post)
     print(f"impact on a segment tilted by {A}: L about the new contact {L0:.15f} -> "
           f"{L1:.15f} (rel. {abs(L1 - L0) / abs(L0):.1e})")
