@@ -118,11 +118,11 @@ def _interrupt_after(phase, k):
     return progress
 
 
-@pytest.mark.parametrize("phase", ["continue", "basins"])
+@pytest.mark.parametrize("phase", ["search", "continue", "basins"])
 def test_resumed_build_equals_fresh(walker, tmp_path, phase):
-    """Interrupt a build after one set of a phase, resume it (two worker processes), and
-    compare with a fresh build in this process: every variable and attribute is equal,
-    bit for bit."""
+    """Interrupt a build after one set of a phase, resume it (the basin phase on two worker
+    processes, the others in this process: spawning pools is slow here), and compare with
+    a fresh build in this process: every variable and attribute is equal, bit for bit."""
     spec = RepertoireSpec(grid=(("osc.tonic", (0.8, 1.0, 1.2)),), basin_n=5)
     fresh = build_repertoire(walker, spec, tmp_path / "fresh.zarr", progress=False,
                              workers=1)
@@ -130,7 +130,8 @@ def test_resumed_build_equals_fresh(walker, tmp_path, phase):
     with pytest.raises(KeyboardInterrupt):
         build_repertoire(walker, spec, out, progress=_interrupt_after(phase, 1), workers=1)
     assert not out.exists() and (tmp_path / ".resumed.zarr.partial").exists()
-    resumed = build_repertoire(walker, spec, out, progress=False, workers=2)
+    resumed = build_repertoire(walker, spec, out, progress=False,
+                               workers=2 if phase == "basins" else 1)
     again = load_repertoire(out)
     assert not (tmp_path / ".resumed.zarr.partial").exists()
     for name in fresh.ds.variables:

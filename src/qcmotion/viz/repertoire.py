@@ -29,18 +29,19 @@ def grid_slices(grid) -> tuple[tuple[str, ...], dict[str, int]]:
 
 
 def _panel_values(ds, name: str, shape) -> np.ndarray:
+    """Slot 0's value per set, NaN (blank) where the set has no stable gait."""
     if name == "basin_fraction":
         v = np.mean(np.asarray(ds["labels"].values) == 0, axis=1).astype(float)
-        v[np.asarray(ds["att_stable"].values)[:, 0] != 1] = np.nan
     else:
-        v = np.asarray(ds[name].values, dtype=float)[:, 0]
+        v = np.array(ds[name].values, dtype=float)[:, 0]
+    v[np.asarray(ds["att_stable"].values)[:, 0] != 1] = np.nan
     return v.reshape(shape)
 
 
 def plot_repertoire(ds, path: str | None = None):
     """Feature maps over the first two grid parameters (others at their middle value) of
-    each set's attractor slot 0 (its first stable gait), and the fraction of basin
-    samples that reach it; a one-parameter repertoire draws lines.
+    each set's attractor slot 0 (its first stable gait; blank where the set has none), and
+    the fraction of basin samples that reach it; a one-parameter repertoire draws lines.
 
     Arguments:
         ds: a repertoire dataset (:func:`qcmotion.control.build_repertoire`).
@@ -72,6 +73,6 @@ def plot_repertoire(ds, path: str | None = None):
         ax.set_title(name, fontsize=9)
     where = ", ".join(f"{n} = {grid[[g for g, _ in grid].index(n)][1][k]:g}"
                       for n, k in rest.items())
-    fig.suptitle(f"{ds.attrs.get('model', '')} repertoire: gait in slot 0"
+    fig.suptitle(f"{ds.attrs.get('model', '')} repertoire: first stable gait of each set"
                  + (f" ({where})" if where else ""), fontsize=10)
     return save_figure(fig, path, svg=False)[0] if path else fig
