@@ -384,3 +384,21 @@ def test_exact_jacobian_with_a_vertex_ahead():
           f"differs from the plane's by {np.abs(J - J0).max():.2e}")
     np.testing.assert_allclose(J, Jc, rtol=0, atol=1e-6)
     assert np.abs(J - J0).max() > 1e-3
+
+
+def test_a_model_without_section_runs_a_time_course():
+    """The pendulum (no Poincaré section): a damping switch at t = 2 equals two separate
+    runs joined at t = 2 (to the integrator's tolerance); step-indexed changes are refused."""
+    m = get_model("pendulum")
+    x0 = {"x": 1.0, "dx": 0.0}
+    c = run_course(m, x0=x0, t_end=4.0, schedule=Schedule.parse(["t=2,damping=0.5"]),
+                   trajectory=True, dt=0.5)
+    assert c.status == "ok" and c.n_steps == 0
+    a = simulate_arrays(m, m.state_vector(x0), m.param_vector(), 2.0, 2.0)
+    b = simulate_arrays(m, a[8], m.param_vector({"damping": 0.5}), 4.0, 2.0, t0=2.0)
+    tr = c.trajectory
+    end = np.array([tr[s].values[-1] for s in m.states])
+    assert np.allclose(end, b[8], rtol=0, atol=1e-8)
+    assert c.events[0]["kind"] == "switch" and c.events[0]["t"] == 2.0
+    with pytest.raises(InputError, match="no Poincaré section"):
+        run_course(m, x0=x0, t_end=4.0, schedule=Schedule.parse(["step=1,damping=0.5"]))

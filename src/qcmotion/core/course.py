@@ -125,6 +125,7 @@ class _Run:
         self.events: list[dict] = []
         self.trace = trace
         self._k = None
+        self._ncross = 0 if system.section is None else 1  # no section: a time course
 
     def _refresh(self) -> None:
         self.values = self.system.param_dict(self.ov)
@@ -160,12 +161,13 @@ class _Run:
         asked, which saves its per-call checks and module look-up)."""
         if dt_traj:
             out = simulate_arrays(self.system, y, self.p, t_end, dt_traj, self.solver, tau,
-                                  crossings=1)
+                                  crossings=self._ncross)
             self.trace.add(out, t_start, self.values, self.frame)
             return out
         if self._k is None:
             self._k = load_kernels(self.system)
-            self._sec = _section_args(self.system, None)
+            self._sec = (_section_args(self.system, None) if self._ncross else
+                         (-2, np.zeros(self.system.n_states), 0.0, 0))
             self._gdir = _gdir(self.system)
         n, m = self.system.n_states, 16
         sv = self.solver
@@ -175,7 +177,7 @@ class _Run:
         with deferred_sigint():
             status, t_stop = self._k.run(
                 np.ascontiguousarray(y, dtype=np.float64), float(tau), self.p, self._gdir,
-                float(t_end), *self._sec, 1, sv.code, sv.rtol, sv.atol, sv.h, sv.h_max,
+                float(t_end), *self._sec, self._ncross, sv.code, sv.rtol, sv.atol, sv.h, sv.h_max,
                 sv.max_steps, 0.0, _EMPTY_T, np.empty((0, n)), ev_t, ev_k, ev_pre, ev_post,
                 y_stop, counts)
         if status == STATUS_NO_EVENT and t_stop >= t_end:
@@ -185,10 +187,15 @@ class _Run:
                 float(t_stop), y_stop)
 
 
-def _check_inputs(system, params, schedule, controller, pushes, terrain, steps, t_max):
+def _check_inputs(system, params, schedule, controller, pushes, terrain, steps, t_max,
+                  t_end):
     if system.section is None:
-        raise InputError(f"model '{system.name}' has no Poincaré section; a course counts "
-                         "its crossings")
+        stepped = [w for k, w, _ in (schedule.changes if schedule else ()) if k == "step"]
+        stepped += [p.step for p in pushes if p.step is not None]
+        if t_end is None or controller is not None or any(w != 0 for w in stepped):
+            raise InputError(f"model '{system.name}' has no Poincaré section: its course is "
+                             "by time only (t=T changes, a t_end; no step=K > 0, no "
+                             "controller)")
     if not (isinstance(steps, int | np.integer) and 0 <= steps <= 1_000_000):
         raise InputError(f"steps = {steps} must be an int in [0, 1e6]")
     if not (t_max > 0 and math.isfinite(t_max)):
@@ -217,8 +224,9 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
     """Run ``steps`` section crossings with pushes, a schedule, a controller, terrain.
 
     Arguments:
-        system: the model (any model with a section; pushes and terrain need a body with
-            the course hooks: the walkers).
+        system: the model (any model with a section; without one, a course by time only:
+            ``t=T`` changes and a ``t_end``; pushes and terrain need a body with the course
+            hooks: the walkers).
         x0: start state (name -> value over ``x0``, or a full vector).
         params: parameter overrides.
         steps: crossings to run.
@@ -238,7 +246,8 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
         :class:`Course`.
     """
     pushes = tuple(pushes)
-    _check_inputs(system, params, schedule, controller, pushes, terrain, steps, t_max)
+    _check_inputs(system, params, schedule, controller, pushes, terrain, steps, t_max,
+                  t_end)
     trace = Trace(system) if trajectory else None
     run = _Run(system, params, terrain, solver, float(t_max), trace)
     if t_end is not None and not (t_end > 0 and math.isfinite(t_end)):
@@ -357,5 +366,7 @@ def _zero(e) -> bool:
 
 def _crossed(system: HybridSystem, ev_k: np.ndarray) -> bool:
     sec = system.section
+    if sec is None:
+        return False
     g = getattr(sec, "guard", -1)
     return bool(np.any(ev_k == g))

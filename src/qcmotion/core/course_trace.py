@@ -21,8 +21,11 @@ __all__ = ["Trace", "Records", "section_projector"]
 
 
 def section_projector(system: HybridSystem):
-    """``(project(y) -> z, free names)`` of the model's section."""
+    """``(project(y) -> z, free names)`` of the model's section (no section: all
+    states)."""
     sec = system.section
+    if sec is None:
+        return (lambda y: np.asarray(y, dtype=np.float64).copy()), tuple(system.states)
     if isinstance(sec, GuardSection):
         return (lambda y: np.asarray(sec.project(y), dtype=np.float64)), tuple(sec.free)
     idx = sec.free_indices(system.n_states)
