@@ -256,41 +256,16 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
     y = system.state_vector(x0)
     if hasattr(system, "validate_state"):
         system.validate_state(y, run.values)
-    by_step: dict[int, list] = {}
-    for p in pushes:
-        if p.step is not None:
-            by_step.setdefault(p.step, []).append(("push", p))
-    timed = [(p.t, 0, "push", p) for p in pushes if p.t is not None]
-    for kind, when, values in (schedule.changes if schedule is not None else ()):
-        if kind == "step":
-            by_step.setdefault(int(when), []).append(("switch", values))
-        else:
-            timed.append((float(when), 1, "switch", values))
-    timed.sort(key=lambda e: (e[0], e[1]))
+    by_step, timed = _actions(pushes, schedule)
     project, free = section_projector(system)
     rec = Records(free)
     t, k, failure = 0.0, 0, None
     while True:
-        pushed = switched = False
         due = [(kind, what) for when, _o, kind, what in timed if when <= t]
         del timed[:len(due)]
-        for kind, what in by_step.get(k, []) + due:
-            if kind == "push":
-                pushed = True
-                y, failure = run.push(y, what, k, t)
-                if failure:
-                    break
-            else:
-                switched |= run.set(what, k, t, "schedule")
-        if failure is None and controller is not None and k < steps:
-            xw = run.position(y)[0]
-            cs = CourseState(k, t, project(y), _frozen(y), MappingProxyType(dict(run.values)),
-                             xw)
-            ov = dict(controller(cs) or {})
-            if terrain is not None:
-                ov = {n: v for n, v in ov.items()
-                      if n not in TERRAIN_OWNED and not n.startswith("terrain.")}
-            switched |= run.set(ov, k, t, "controller")
+        y, failure, pushed, switched = _at_crossing(run, y, k, t, by_step.get(k, []) + due,
+                                                    controller if k < steps else None,
+                                                    project)
         rec.row(run, k, t, project(y), y, "ok" if failure is None else failure, pushed,
                 switched)
         if failure is not None or k >= steps:
@@ -317,6 +292,46 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
     ds = rec.dataset(system, run, failure, k)
     traj = (trace.dataset(run.values, failure or "ok", t) if trace is not None else None)
     return Course(ds, traj, sorted(run.events, key=lambda e: (e["t"], e["step"])))
+
+
+def _actions(pushes, schedule) -> tuple[dict[int, list], list]:
+    """The pushes and changes by crossing, and the timed ones sorted by time (pushes
+    before changes at one time)."""
+    by_step: dict[int, list] = {}
+    for p in pushes:
+        if p.step is not None:
+            by_step.setdefault(p.step, []).append(("push", p))
+    timed = [(p.t, 0, "push", p) for p in pushes if p.t is not None]
+    for kind, when, values in (schedule.changes if schedule is not None else ()):
+        if kind == "step":
+            by_step.setdefault(int(when), []).append(("switch", values))
+        else:
+            timed.append((float(when), 1, "switch", values))
+    timed.sort(key=lambda e: (e[0], e[1]))
+    return by_step, timed
+
+
+def _at_crossing(run: _Run, y, k: int, t: float, actions: list, controller, project):
+    """At crossing ``k``: its pushes and scheduled changes, then the controller.
+    Returns ``(y, failure, pushed, switched)``."""
+    pushed = switched = False
+    for kind, what in actions:
+        if kind == "push":
+            pushed = True
+            y, failure = run.push(y, what, k, t)
+            if failure:
+                return y, failure, pushed, switched
+        else:
+            switched |= run.set(what, k, t, "schedule")
+    if controller is not None:
+        cs = CourseState(k, t, project(y), _frozen(y), MappingProxyType(dict(run.values)),
+                         run.position(y)[0])
+        ov = dict(controller(cs) or {})
+        if run.terrain is not None:
+            ov = {n: v for n, v in ov.items()
+                  if n not in TERRAIN_OWNED and not n.startswith("terrain.")}
+        switched |= run.set(ov, k, t, "controller")
+    return y, None, pushed, switched
 
 
 def _frozen(y: np.ndarray) -> np.ndarray:
