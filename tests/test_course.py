@@ -402,3 +402,21 @@ def test_a_model_without_section_runs_a_time_course():
     assert c.events[0]["kind"] == "switch" and c.events[0]["t"] == 2.0
     with pytest.raises(InputError, match="no Poincaré section"):
         run_course(m, x0=x0, t_end=4.0, schedule=Schedule.parse(["step=1,damping=0.5"]))
+
+
+def test_rough_terrain_walks_on_the_segments_it_strikes_or_says_it_cannot():
+    """Rough terrain (seeded, slopes N(0, 0.01)): with 8 cm segments (two vertices per
+    step) every crossing's slope is the terrain's under the stance contact and the contact
+    is on the ground; with 3 cm segments (five per step, more than the three vertices
+    ahead the kernel sees) the run stops with `terrain-skip` instead of walking wrongly."""
+    m = get_model("walker-cpg")
+    t = Terrain.rough(1, 4.0, 0.08, 0.01, start=0.3)
+    c = run_course(m, steps=20, terrain=t)
+    assert c.status == "ok"
+    xw = c.steps.x_world.values
+    assert all(s == t.slope_at(x) for x, s in zip(xw, c.steps.slope.values, strict=True))
+    assert np.abs(c.steps.y_world.values - t.height(xw)).max() < 1e-12
+    fine = run_course(m, steps=20, terrain=Terrain.rough(1, 4.0, 0.03, 0.01, start=0.3))
+    assert fine.status == "terrain-skip" and fine.events[-1]["kind"] == "fall"
+    print(f"rough terrain, 8 cm segments: 20 steps to x = {xw[-1]:.3f} m; 3 cm segments: "
+          f"{fine.status} after {fine.n_steps} steps")

@@ -37,10 +37,13 @@ from qcmotion.core.simulate import Solver, _gdir, _section_args, simulate_arrays
 from qcmotion.core.system import STATUS_NO_EVENT, HybridSystem, InputError
 
 __all__ = ["Push", "Schedule", "CourseState", "Controller", "Course", "run_course",
-           "TERRAIN_OWNED"]
+           "TERRAIN_OWNED", "SKIP_TOL"]
 
 _EMPTY_T = np.empty(0)
 _T_END = "t-end"
+#: Largest height (m) of a new stance contact off the terrain: beyond it the swing foot
+#: landed past the vertices the kernel was given (segments too short): failure terrain-skip.
+SKIP_TOL = 1e-4
 #: Parameters a terrain sets (a schedule may not; a controller's values for them are ignored).
 TERRAIN_OWNED = ("slope",)
 
@@ -285,6 +288,11 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
                 run.frame = frame
                 run.ov.update(system.course_params(terrain, frame))
                 run._refresh()
+            xw, yw = run.position(y_new)
+            if abs(yw - terrain.height(xw)) > SKIP_TOL:  # landed past the vertices it saw
+                failure, t = "terrain-skip", t + dt_step
+                rec.row(run, k + 1, t, project(y_new), y_new, failure, False, False)
+                break
         y, t, k = y_new, t + dt_step, k + 1
     if failure is not None:
         run.events.append({"kind": "fall", "step": k, "t": float(rec.t[-1]),
