@@ -170,13 +170,35 @@ def test_cli_terrain_json_and_fixed(capsys):
     assert f["baseline"] == d["baseline"]
 
 
-def test_rough_scenario_is_available_or_exits_2(capsys):
+def test_rough_scenario_is_wired_to_the_metastability_module(capsys, monkeypatch):
+    """``--scenario rough`` hands the repertoire, seed, steps and --fixed values to
+    ``control.rough.rough_scenario`` (helper meta's; its figures are in its own tests) and
+    prints its JSON; a stub stands in for the 1-minute Monte Carlo."""
     from qcmotion.control import rough
 
-    code, out, err = run(capsys, "control", "walker-cpg", "--scenario", "rough", "--steps",
-                         "20", "--json")
-    if hasattr(rough, "rough_scenario"):
-        d = json.loads(out)
-        assert code == 0 and set(d) == KEYS | {"baseline"}
-    else:
-        assert code == 2 and "rough" in err
+    seen = {}
+
+    def stub(system, rep, params, *, seed, steps, fixed):
+        seen.update(model=system.name, n_sets=rep.n_sets, seed=seed, steps=steps,
+                    fixed=fixed, params=params)
+        row = dict.fromkeys(KEYS, 0)
+        return dict(row, baseline=dict(row))
+
+    monkeypatch.setattr(rough, "rough_scenario", stub)
+    code, out, _ = run(capsys, "control", "walker-cpg", "--scenario", "rough", "--seed", "7",
+                       "--steps", "20", "--fixed", "--set", "osc.tonic=1.5", "--json")
+    assert code == 0 and set(json.loads(out)) == KEYS | {"baseline"}
+    assert seen == {"model": "walker-cpg", "n_sets": 27, "seed": 7, "steps": 20,
+                    "fixed": {"osc.gain_out": 0.4, "osc.tonic": 1.5},
+                    "params": {"osc.tonic": 1.5}}
+    code, _, err = run(capsys, "control", "walker-cpg", "--scenario", "rough",
+                       "--repertoire", "/nonexistent/rep.zarr", "--json")
+    assert code == 2 and "repertoire" in err
+
+
+def test_animate_writes_the_course(capsys, tmp_path):
+    out = tmp_path / "terrain.gif"
+    code, _, err = run(capsys, "control", "walker-cpg", "--terrain", "0:0,0.3:0.04",
+                       "--steps", "4", "--animate", str(out), "--json")
+    assert code == 0, err
+    assert out.stat().st_size > 10_000

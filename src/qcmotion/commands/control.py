@@ -112,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
                          f"'{system.name}''s") from None
     emit(res, args)
     if args.animate is not None:
-        _animate(args, system, rep, setting, params, fixed)
+        _animate(args, system, rep, setting, params, fixed, res)
     return 0
 
 
@@ -135,17 +135,27 @@ def _repertoire(args: argparse.Namespace, system):
     return default_repertoire(system)
 
 
-def _animate(args, system, rep, setting, params, fixed) -> None:
-    """The controller's (or the fixed set's) run as an animation (terrain, pushes and
-    switches marked by the course's animation)."""
-    from qcmotion.control.scenarios import GoalSchedule
-    from qcmotion.viz.animation import animate_course
+def _animate(args, system, rep, setting, params, fixed, res) -> None:
+    """The controller's (or the fixed set's) run as an animation: the terrain drawn,
+    pushes and parameter switches marked (``viz.animation.animate_model`` on a course).
+    The push scenario shows its reported run: the demonstration push on the gait it
+    started from."""
+    from dataclasses import replace
 
+    from qcmotion.control.compare import _gait_start, demo_push
+    from qcmotion.control.scenarios import GoalSchedule, push_course
+    from qcmotion.viz.animation import animate_model
+
+    x0 = None if setting.x0 is None else list(setting.x0)
+    run_params = dict(params, **(fixed or {}))
+    if args.scenario == "push" and not setting.pushes:
+        start = {n: res["params_per_step"][0][n] for n in rep.control}
+        x0, period = _gait_start(system, rep, start, params)
+        px = demo_push(res["figure_of_merit"], res["baseline"]["figure_of_merit"],
+                       setting.push_step)
+        setting = replace(setting, pushes=push_course(px, period))
+        run_params = dict(params, **start)
     ctl = None if fixed is not None else GoalSchedule(rep, setting.goals)
-    from qcmotion.core.course import run_course
-
-    course = run_course(system, None if setting.x0 is None else list(setting.x0),
-                        dict(params, **(fixed or {})), steps=setting.steps, controller=ctl,
-                        pushes=tuple(setting.pushes), terrain=setting.terrain,
-                        trajectory=True)
-    animate_course(system, course, args.animate)
+    animate_model(system, run_params, x0, args.animate, steps=setting.steps,
+                  course={"terrain": setting.terrain, "pushes": list(setting.pushes),
+                          "controller": ctl})

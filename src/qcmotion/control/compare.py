@@ -19,12 +19,12 @@ import numpy as np
 
 from qcmotion.control.scenarios import (
     PUSH_AFTER,
-    PUSH_BACK_PHASE,
     GoalSchedule,
     Outcome,
     Setting,
     fixed_sets,
     outcome,
+    push_course,
     run_setting,
     speed_error,
     steps_to_gait,
@@ -120,14 +120,10 @@ def _push_runner(system: Any, rep: Any, setting: Setting, params: Mapping[str, f
                  control: Mapping[str, float], goals) -> Callable[[float], Any]:
     """``run(px) -> Course``: the push course walked from the gait of the fixed set
     ``control`` with its parameters, under the controller of ``goals`` when given."""
-    from qcmotion.core.course import Push
-
     x0, period = _gait_start(system, rep, control, params)
 
     def run(px: float) -> Any:
-        when = {"step": 0} if px >= 0 else {"t": PUSH_BACK_PHASE * period}
-        pushes = (Push(px=float(px), py=0.0, **when),)
-        s = replace(setting, pushes=pushes, steps=1 + PUSH_AFTER)
+        s = replace(setting, pushes=push_course(px, period), steps=1 + PUSH_AFTER)
         ctl = GoalSchedule(rep, goals) if goals is not None else None
         return run_setting(system, s, dict(params, **control), ctl, x0=x0)
 

@@ -48,7 +48,7 @@ from qcmotion.core.system import InputError
 __all__ = ["SCENARIOS", "TERRAIN", "SPEEDS", "Setting", "Outcome", "GoalSchedule",
            "default_setting", "fixed_sets", "run_setting", "outcome", "rest_state",
            "steps_to_gait", "speed_error", "ON_GAIT", "PUSH_BACK_PHASE", "PUSH_AFTER",
-           "push_spec", "cached_repertoire"]
+           "push_spec", "cached_repertoire", "push_course"]
 
 SCENARIOS = ("terrain", "push", "rough", "speed", "start")
 #: The terrain course (x: slope; docs/control.md).
@@ -249,6 +249,15 @@ def outcome(course: Any, names: Sequence[str], start: Mapping[str, float],
 def with_goal(setting: Setting, goal: Goal | None) -> Setting:
     """``setting`` with one goal for the whole course (unchanged when ``goal`` is None)."""
     return setting if goal is None else replace(setting, goals=((0, goal),))
+
+
+def push_course(px: float, period: float) -> tuple:
+    """The push scenario's impulse ``px`` (N s, > 0 forward): forward at crossing 0,
+    backward at :data:`PUSH_BACK_PHASE` of the start gait's ``period`` (module docstring)."""
+    from qcmotion.core.course import Push
+
+    when = {"step": 0} if px >= 0 else {"t": PUSH_BACK_PHASE * period}
+    return (Push(px=float(px), py=0.0, **when),)
 
 
 def push_spec(system: Any) -> Any:
