@@ -4,8 +4,8 @@ them in report order, :func:`reproduce` runs them and writes ``claims.json``, th
 and ``index.html``.
 
 Sections: ``1.3`` (:mod:`.ship`), ``3.2`` (:mod:`.foundations`), ``3.3`` (:mod:`.neural`,
-:mod:`.push`), ``5.1`` (:mod:`.one_dof`, :mod:`.coupled`), ``5.2`` (:mod:`.walking`,
-:mod:`.adaptation`, :mod:`.uphill`, :mod:`.energy`).
+:mod:`.push`), ``4.2`` (:mod:`.control`), ``5.1`` (:mod:`.one_dof`, :mod:`.coupled`),
+``5.2`` (:mod:`.walking`, :mod:`.adaptation`, :mod:`.uphill`, :mod:`.energy`).
 
 Example:
     >>> [e.key for e in registry("1.3")]
@@ -24,6 +24,7 @@ __all__ = ["SECTION_MODULES", "SECTION_TITLES", "registry", "Claim", "Context", 
 
 #: report section -> modules of :mod:`qcmotion.experiments` (report order)
 SECTION_MODULES = {"1.3": ("ship",), "3.2": ("foundations",), "3.3": ("neural", "push"),
+                   "4.2": ("control",),
                    "5.1": ("one_dof", "coupled"),
                    "5.2": ("walking", "adaptation", "uphill", "energy")}
 #: report section -> its title in the report
@@ -31,6 +32,7 @@ SECTION_TITLES = {
     "1.3": "A simple illustration of Qualitative Control Theory: the ship",
     "3.2": "Mathematical foundations: topology, structural stability, bifurcation",
     "3.3": "Modelling the neural control system: bouncing ball and Matsuoka oscillator",
+    "4.2": "Qualitative Control Theory implementation: phase-plane colouring",
     "5.1": "One degree of freedom systems driven by a neural oscillator",
     "5.2": "Passive-based 2D walking",
 }

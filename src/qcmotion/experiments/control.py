@@ -82,11 +82,13 @@ def _switches(course) -> int:
     return int(np.count_nonzero(ds["switched"].values)) if "switched" in ds else 0
 
 
-def _push(res: Result, m, rep) -> None:
+def _push(res: Result, m, rep, step: float) -> None:
+    from dataclasses import replace
+
     from qcmotion.control.compare import compare
     from qcmotion.control.scenarios import default_setting
 
-    out = compare(m, rep, "push", default_setting("push", m))
+    out = compare(m, rep, "push", replace(default_setting("push", m), push_step=step))
     fc, fb = out["figure_of_merit"], out["baseline"]["figure_of_merit"]
     with figure(res, "control_push", "§4.2 (no figure in the report): the largest "
                 "horizontal hip impulse survived (20 steps after it) forward and backward "
@@ -103,6 +105,12 @@ def _push(res: Result, m, rep) -> None:
         ax.set_ylabel("largest impulse survived [N s]")
     ok = fc["forward"] > fb["forward"] and fc["backward"] > fb["backward"]
     res.check("4.2-push", ok, "control_push", controller_N_s=fc, best_fixed_N_s=fb,
+              push_grid_N_s=step, controller_switches_in_demo=out["switches"],
+              note="the pushed states lie outside the default repertoire's basin samples "
+                   "(box set around the gaits), so the controller keeps the best set's "
+                   "parameters; with a repertoire whose box covers them it switches, but "
+                   "sampled labels near the basin boundaries make some switches fall "
+                   "(docs/control.md)",
               best_fixed_params=out["baseline"]["params_per_step"][0]
               if out["baseline"]["params_per_step"] else None,
               demo_push_controller_survives=out["success"],
@@ -142,14 +150,34 @@ def _speed(res: Result, m, rep) -> None:
 
 def _start(res: Result, m, rep) -> None:
     from qcmotion.control.compare import compare
-    from qcmotion.control.scenarios import default_setting
+    from qcmotion.control.scenarios import GoalSchedule, default_setting, run_setting, speeds
 
-    out = compare(m, rep, "start", default_setting("start", m))
-    res.check("4.2-start", out["success"], None, controller_steps_to_gait=out[
-        "figure_of_merit"], controller_failure=out["failure"],
-        best_fixed_steps_to_gait=out["baseline"]["figure_of_merit"],
-        best_fixed_failure=out["baseline"]["failure"],
-        rest_state="upright, legs together, velocities 0, oscillator at rest but x1 = 0.1")
+    s = default_setting("start", m)
+    out = compare(m, rep, "start", s)
+    best = {n: out["baseline"]["params_per_step"][0][n] for n in rep.control}
+    runs = {"controller": run_setting(m, s, {}, GoalSchedule(rep, s.goals)),
+            f"best fixed set ({_short(best)})": run_setting(m, s, best)}
+    with figure(res, "control_start", "§3.2.5 (no figure in the report): from rest "
+                "(upright, legs together, velocities zero, the oscillator started by x1 = "
+                "0.1) to a gait: the speed of each step and the stance angle at each heel "
+                "strike.", "From rest to the gait", n=2, width=5.0, height=3.4) as (_, axes):
+        for j, (name, c) in enumerate(runs.items()):
+            col = CONTROLLER if j == 0 else RUNS[j]
+            v = speeds(c)
+            axes[0].plot(np.arange(1, len(v) + 1), v, "o-", ms=2.5, color=col, label=name)
+            phi = c.steps["phi_stance"].values[:c.n_steps + 1]
+            axes[1].plot(np.arange(len(phi)), phi, "o-", ms=2.5, color=col, label=name)
+        axes[0].set_xlabel("step")
+        axes[0].set_ylabel("speed [m/s]")
+        axes[1].set_xlabel("heel strike")
+        axes[1].set_ylabel("phi_stance [rad]")
+    res.check("4.2-start", out["success"], "control_start",
+              controller_steps_to_gait=out["figure_of_merit"],
+              controller_failure=out["failure"],
+              best_fixed_steps_to_gait=out["baseline"]["figure_of_merit"],
+              best_fixed_params=best, best_fixed_failure=out["baseline"]["failure"],
+              rest_state="upright, legs together, velocities 0, oscillator at rest but "
+                         "x1 = 0.1", on_gait="consecutive section states within 1e-3")
 
 
 def _run_control(ctx: Context) -> Result:
@@ -158,8 +186,10 @@ def _run_control(ctx: Context) -> Result:
     res = Result()
     m = ctx.model("walker-cpg")
     rep = default_repertoire(m, progress=False)
-    for part in (_terrain, _push, _speed, _start):
-        part(res, m, rep)
+    _terrain(res, m, rep)
+    _push(res, m, rep, ctx.pick(0.02, 0.01))
+    _speed(res, m, rep)
+    _start(res, m, rep)
     return res
 
 
