@@ -239,6 +239,9 @@ class QualitativeController:
         self.env_names = tuple(rep.environment)
         self.control = tuple(rep.control)
         self._params = [dict(rep.params(i)) for i in range(rep.n_sets)]
+        self._atts = [list(rep.attractors(i)) for i in range(rep.n_sets)]
+        self._gaits = [[np.asarray(a.z, dtype=np.float64) for a in atts]
+                       for atts in self._atts]
         fr = rep.basin_fractions() if hasattr(rep, "basin_fractions") else None
         self._scores = [self._set_scores(i, fr) for i in range(rep.n_sets)]
         self._check_goal()
@@ -249,6 +252,9 @@ class QualitativeController:
                             for n in self.env_names}
         self._plans = {k: self._plan(v) for k, v in self._groups.items()}
         self._box = _sample_box(rep)
+        self._env_cache: dict[tuple[float, ...], tuple[float, ...]] = {}
+        self._by_control = {(k, tuple(self._params[i][n] for n in self.control)): i
+                            for k, v in self._groups.items() for i in v}
         self.decisions: deque[Decision] = deque(maxlen=MAX_DECISIONS)
         self._switches = 0
         self._last: tuple[int, int, float] | None = None
@@ -258,7 +264,7 @@ class QualitativeController:
         """Goal cost of each attractor of set ``i`` (inf for unstable ones); the
         repertoire's basin fractions join the features as ``basin_fraction``."""
         out = []
-        for j, a in enumerate(self.rep.attractors(i)):
+        for j, a in enumerate(self._atts[i]):
             f = dict(a.features)
             if fractions is not None:
                 f["basin_fraction"] = float(fractions[i, j])
@@ -267,8 +273,8 @@ class QualitativeController:
 
     def _check_goal(self) -> None:
         best = min((min(s, default=math.inf) for s in self._scores), default=math.inf)
-        speeds = [_feature(a.features, "speed") for i in range(self.rep.n_sets)
-                  for a in self.rep.attractors(i) if a.stable]
+        speeds = [_feature(a.features, "speed") for atts in self._atts for a in atts
+                  if a.stable]
         speeds = [v for v in speeds if math.isfinite(v)]
         if self.goal.kind == "stop" and not math.isfinite(best):
             raise InputError("--goal stop: this body has no standing attractor in the "
@@ -297,27 +303,27 @@ class QualitativeController:
     # ---------------------------------------------------------------- steering
     def environment(self, params: Mapping[str, float]) -> tuple[float, ...]:
         """The repertoire's environment values nearest to ``params`` (e.g. the slope)."""
-        out = []
-        for n in self.env_names:
-            grid = self._env_values[n]
-            out.append(float(grid[np.argmin(np.abs(grid - float(params[n])))]))
-        return tuple(out)
+        key = tuple(float(params[n]) for n in self.env_names)
+        hit = self._env_cache.get(key)
+        if hit is None:
+            hit = tuple(float(self._env_values[n][np.argmin(np.abs(self._env_values[n] - v))])
+                        for n, v in zip(self.env_names, key, strict=True))
+            if len(self._env_cache) < 4096:
+                self._env_cache[key] = hit
+        return hit
 
     def target(self, params: Mapping[str, float]) -> int | None:
         """The set whose gait serves the goal best in the environment of ``params``."""
         plan = self._plans[self.environment(params)]
         return None if plan is None else plan[0]
 
-    def _current(self, sets: list[int], params: Mapping[str, float]) -> int | None:
-        for i in sets:
-            if all(abs(self._params[i][n] - float(params.get(n, math.nan))) <= 1e-12
-                   for n in self.control):
-                return i
-        return None
+    def _current(self, env: tuple[float, ...], params: Mapping[str, float]) -> int | None:
+        key = tuple(float(params.get(n, math.nan)) for n in self.control)
+        return self._by_control.get((env, key))
 
     def _gait_z(self, i: int, j: int) -> np.ndarray | None:
-        atts = self.rep.attractors(i)
-        return np.asarray(atts[j].z, dtype=np.float64) if 0 <= j < len(atts) else None
+        atts = self._gaits[i]
+        return atts[j] if 0 <= j < len(atts) else None
 
     def _converging(self, cur: int | None, z: np.ndarray) -> int:
         """The gait of the current set that the state has moved closer to since the last
@@ -341,12 +347,11 @@ class QualitativeController:
     def _choose(self, z: np.ndarray, params: Mapping[str, float]):
         env = self.environment(params)
         sets = self._groups[env]
-        cur = self._current(sets, params)
+        cur = self._current(env, params)
         plan = self._plans[env]
-        if plan is None or not np.all(np.isfinite(z)):
+        if plan is None or not np.isfinite(z).all():
             return cur, -1, "none", math.inf
-        if self._box is not None and not (np.all(z >= self._box[0])
-                                          and np.all(z <= self._box[1])):
+        if self._box is not None and ((z < self._box[0]).any() or (z > self._box[1]).any()):
             return cur, -1, "outside", math.inf
         target, col, dist = plan
         lab_t = self.rep.label(target, z)
