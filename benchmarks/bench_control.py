@@ -13,7 +13,7 @@ bit for bit); the public ``batch_step_map`` (one state per call, the controlled 
 states and parameters); and the controller's own time per call (timed inside the
 course; the controller is built before the clock starts). Overhead = (controlled -
 replayed) time per step / replayed time per step.
-Best of 5.
+Best of 9.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ class Timed:
         return out
 
 
-def _best(f, repeats: int = 5, prepare=lambda: None):
+def _best(f, repeats: int = 9, prepare=lambda: None):
     f(prepare())
     out = [], []
     for _ in range(repeats):
@@ -119,7 +119,7 @@ def main() -> None:
     lines = [f"### Controller overhead per step, {time.strftime('%Y-%m-%d %H:%M')}", "",
              "Machine: " + "; ".join(f"{k} {v}" for k, v in mc.items() if k != "date")
              + f"; load {os.getloadavg()[0]:.2f}", "",
-             "walker-cpg, default repertoire (27 sets, 24 x 24 basins); best of 5 runs.",
+             "walker-cpg, default repertoire (27 sets, 24 x 24 basins); best of 9 runs.",
              "", "| course | steps | batch_step_map ms/step | course, replayed choices "
              "ms/step | course, controller ms/step | controller us/call (mean) | max "
              "us/call | overhead per step (controlled - replayed) | controller call / "
