@@ -252,3 +252,51 @@ def test_rough_step_map_is_the_course_driver_with_per_step_slopes(cpg_gait):
                     for k in range(len(slopes))])
     assert np.array_equal(got[0], zs[0])
     assert np.max(np.abs(got - np.array(zs))) < 1e-9
+
+
+ROUGH_KEYS = {"success", "steps", "distance", "falls", "switches", "failure",
+              "figure_of_merit", "params_per_step"}
+
+
+@pytest.mark.slow
+def test_rough_controller_vs_best_fixed_set():
+    """`rough` must-show: the controller's MFPT against the best fixed set's (default
+    repertoire, per-step slopes N(0, 0.02 rad), 100 Monte-Carlo runs per entry, seed 0).
+
+    NOT REPRODUCED (measured): the QualitativeController ("survive") falls sooner than the
+    best fixed set (gain_out 0.4, tonic 2.0): about 53 steps against about 120 (300 runs:
+    53.1 [47.7, 59.1] against 122.9 [110.0, 136.2]); it changes set on about half of the
+    crossings as the slope under its foot changes, each change a transient towards
+    another gait. The test asserts that measured truth: the baseline is the largest MFPT
+    of the fixed sets (recomputed for the two best), the controller's interval lies below
+    the baseline's."""
+    from qcmotion.bodies.walker import walker_cpg
+    from qcmotion.control.repertoire import default_repertoire
+    from qcmotion.control.rough import rough_mfpt, rough_scenario
+
+    w = walker_cpg()
+    rep = default_repertoire(w, progress=False)
+    out = rough_scenario(w, rep, seed=0, sigma=0.02, runs=100, steps=30)
+    base = out["baseline"]
+    assert set(out) == ROUGH_KEYS | {"baseline"} and set(base) == ROUGH_KEYS
+    ctl_e, _, _ = rough_mfpt(w, rep, controller=_controller(rep), sigma=0.02, runs=100,
+                             seed=0)
+    fixed = [rough_mfpt(w, rep, c, sigma=0.02, runs=100, seed=0)
+             for c in ({"osc.gain_out": 0.4, "osc.tonic": 2.0},
+                       {"osc.gain_out": 0.6, "osc.tonic": 1.5})]
+    best = max(e.value for e, _, _ in fixed if e is not None)
+    print(f"\nrough, sigma 0.02: controller MFPT {out['figure_of_merit']:.1f} "
+          f"[{ctl_e.low:.1f}, {ctl_e.high:.1f}] ({out['switches']} switches in "
+          f"{out['steps']} demonstration steps); best fixed set "
+          f"{base['params_per_step'][0]} MFPT {base['figure_of_merit']:.1f}; "
+          f"claim (controller > best fixed): {out['figure_of_merit'] > base['figure_of_merit']}")
+    assert out["figure_of_merit"] == pytest.approx(ctl_e.value)
+    assert base["figure_of_merit"] == pytest.approx(best)
+    best_e = max((e for e, _, _ in fixed), key=lambda e: e.value)
+    assert ctl_e.high < best_e.low  # not reproduced: significantly worse
+
+
+def _controller(rep):
+    from qcmotion.control.controller import QualitativeController
+
+    return QualitativeController(rep, "survive")
