@@ -190,3 +190,29 @@ def test_direct_labels_when_every_sample_falls_at_once(walker):
     labels = label_direct(walker, p, Z, g.z[None, :], np.ones(Z.shape[1]), 0.05, 40,
                           Solver())
     assert labels.tolist() == [-1, -1, -1, -1]
+
+
+def test_dask_worker_processes_build_the_same_repertoire(walker, tmp_path):
+    """Real Dask worker processes (the model pickled, its kernels compiled in the workers)
+    build the same repertoire as one local process, bit for bit."""
+    import os
+
+    import distributed
+
+    spec = RepertoireSpec(grid=(("osc.tonic", (0.8, 1.0)),), basin_n=4)
+    local = build_repertoire(walker, spec, tmp_path / "l.zarr", progress=False, workers=1)
+    with distributed.LocalCluster(processes=True, n_workers=2, threads_per_worker=1,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = build_repertoire(walker, spec, tmp_path / "d.zarr", progress=False,
+                                  client=client)
+        pids = set(client.run(os.getpid).values())
+    assert os.getpid() not in pids and len(pids) == 2
+    assert local.n_sets == remote.n_sets == 2
+    for name in local.ds.data_vars:
+        a, b = local.ds[name].values, remote.ds[name].values
+        assert a.shape == b.shape, name
+        if a.dtype.kind in "fc":
+            assert np.array_equal(a, b, equal_nan=True), name
+        else:
+            assert np.array_equal(a, b), name
