@@ -37,10 +37,13 @@ from qcmotion.core.simulate import Solver, _gdir, _section_args, simulate_arrays
 from qcmotion.core.system import STATUS_NO_EVENT, HybridSystem, InputError
 
 __all__ = ["Push", "Schedule", "CourseState", "Controller", "Course", "run_course",
-           "TERRAIN_OWNED"]
+           "TERRAIN_OWNED", "SKIP_TOL"]
 
 _EMPTY_T = np.empty(0)
 _T_END = "t-end"
+#: Largest height (m) of a new stance contact off the terrain: beyond it the swing foot
+#: landed past the vertices the kernel was given (segments too short): failure terrain-skip.
+SKIP_TOL = 1e-4
 #: Parameters a terrain sets (a schedule may not; a controller's values for them are ignored).
 TERRAIN_OWNED = ("slope",)
 
@@ -125,6 +128,7 @@ class _Run:
         self.events: list[dict] = []
         self.trace = trace
         self._k = None
+        self._ncross = 0 if system.section is None else 1  # no section: a time course
 
     def _refresh(self) -> None:
         self.values = self.system.param_dict(self.ov)
@@ -160,12 +164,13 @@ class _Run:
         asked, which saves its per-call checks and module look-up)."""
         if dt_traj:
             out = simulate_arrays(self.system, y, self.p, t_end, dt_traj, self.solver, tau,
-                                  crossings=1)
+                                  crossings=self._ncross)
             self.trace.add(out, t_start, self.values, self.frame)
             return out
         if self._k is None:
             self._k = load_kernels(self.system)
-            self._sec = _section_args(self.system, None)
+            self._sec = (_section_args(self.system, None) if self._ncross else
+                         (-2, np.zeros(self.system.n_states), 0.0, 0))
             self._gdir = _gdir(self.system)
         n, m = self.system.n_states, 16
         sv = self.solver
@@ -175,7 +180,7 @@ class _Run:
         with deferred_sigint():
             status, t_stop = self._k.run(
                 np.ascontiguousarray(y, dtype=np.float64), float(tau), self.p, self._gdir,
-                float(t_end), *self._sec, 1, sv.code, sv.rtol, sv.atol, sv.h, sv.h_max,
+                float(t_end), *self._sec, self._ncross, sv.code, sv.rtol, sv.atol, sv.h, sv.h_max,
                 sv.max_steps, 0.0, _EMPTY_T, np.empty((0, n)), ev_t, ev_k, ev_pre, ev_post,
                 y_stop, counts)
         if status == STATUS_NO_EVENT and t_stop >= t_end:
@@ -185,10 +190,15 @@ class _Run:
                 float(t_stop), y_stop)
 
 
-def _check_inputs(system, params, schedule, controller, pushes, terrain, steps, t_max):
+def _check_inputs(system, params, schedule, controller, pushes, terrain, steps, t_max,
+                  t_end):
     if system.section is None:
-        raise InputError(f"model '{system.name}' has no Poincaré section; a course counts "
-                         "its crossings")
+        stepped = [w for k, w, _ in (schedule.changes if schedule else ()) if k == "step"]
+        stepped += [p.step for p in pushes if p.step is not None]
+        if t_end is None or controller is not None or any(w != 0 for w in stepped):
+            raise InputError(f"model '{system.name}' has no Poincaré section: its course is "
+                             "by time only (t=T changes, a t_end; no step=K > 0, no "
+                             "controller)")
     if not (isinstance(steps, int | np.integer) and 0 <= steps <= 1_000_000):
         raise InputError(f"steps = {steps} must be an int in [0, 1e6]")
     if not (t_max > 0 and math.isfinite(t_max)):
@@ -217,8 +227,9 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
     """Run ``steps`` section crossings with pushes, a schedule, a controller, terrain.
 
     Arguments:
-        system: the model (any model with a section; pushes and terrain need a body with
-            the course hooks: the walkers).
+        system: the model (any model with a section; without one, a course by time only:
+            ``t=T`` changes and a ``t_end``; pushes and terrain need a body with the course
+            hooks: the walkers).
         x0: start state (name -> value over ``x0``, or a full vector).
         params: parameter overrides.
         steps: crossings to run.
@@ -238,7 +249,8 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
         :class:`Course`.
     """
     pushes = tuple(pushes)
-    _check_inputs(system, params, schedule, controller, pushes, terrain, steps, t_max)
+    _check_inputs(system, params, schedule, controller, pushes, terrain, steps, t_max,
+                  t_end)
     trace = Trace(system) if trajectory else None
     run = _Run(system, params, terrain, solver, float(t_max), trace)
     if t_end is not None and not (t_end > 0 and math.isfinite(t_end)):
@@ -247,41 +259,16 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
     y = system.state_vector(x0)
     if hasattr(system, "validate_state"):
         system.validate_state(y, run.values)
-    by_step: dict[int, list] = {}
-    for p in pushes:
-        if p.step is not None:
-            by_step.setdefault(p.step, []).append(("push", p))
-    timed = [(p.t, 0, "push", p) for p in pushes if p.t is not None]
-    for kind, when, values in (schedule.changes if schedule is not None else ()):
-        if kind == "step":
-            by_step.setdefault(int(when), []).append(("switch", values))
-        else:
-            timed.append((float(when), 1, "switch", values))
-    timed.sort(key=lambda e: (e[0], e[1]))
+    by_step, timed = _actions(pushes, schedule)
     project, free = section_projector(system)
     rec = Records(free)
     t, k, failure = 0.0, 0, None
     while True:
-        pushed = switched = False
         due = [(kind, what) for when, _o, kind, what in timed if when <= t]
         del timed[:len(due)]
-        for kind, what in by_step.get(k, []) + due:
-            if kind == "push":
-                pushed = True
-                y, failure = run.push(y, what, k, t)
-                if failure:
-                    break
-            else:
-                switched |= run.set(what, k, t, "schedule")
-        if failure is None and controller is not None and k < steps:
-            xw = run.position(y)[0]
-            cs = CourseState(k, t, project(y), _frozen(y), MappingProxyType(dict(run.values)),
-                             xw)
-            ov = dict(controller(cs) or {})
-            if terrain is not None:
-                ov = {n: v for n, v in ov.items()
-                      if n not in TERRAIN_OWNED and not n.startswith("terrain.")}
-            switched |= run.set(ov, k, t, "controller")
+        y, failure, pushed, switched = _at_crossing(run, y, k, t, by_step.get(k, []) + due,
+                                                    controller if k < steps else None,
+                                                    project)
         rec.row(run, k, t, project(y), y, "ok" if failure is None else failure, pushed,
                 switched)
         if failure is not None or k >= steps:
@@ -301,6 +288,11 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
                 run.frame = frame
                 run.ov.update(system.course_params(terrain, frame))
                 run._refresh()
+            xw, yw = run.position(y_new)
+            if abs(yw - terrain.height(xw)) > SKIP_TOL:  # landed past the vertices it saw
+                failure, t = "terrain-skip", t + dt_step
+                rec.row(run, k + 1, t, project(y_new), y_new, failure, False, False)
+                break
         y, t, k = y_new, t + dt_step, k + 1
     if failure is not None:
         run.events.append({"kind": "fall", "step": k, "t": float(rec.t[-1]),
@@ -308,6 +300,46 @@ def run_course(system: HybridSystem, x0=None, params: Mapping[str, float] | None
     ds = rec.dataset(system, run, failure, k)
     traj = (trace.dataset(run.values, failure or "ok", t) if trace is not None else None)
     return Course(ds, traj, sorted(run.events, key=lambda e: (e["t"], e["step"])))
+
+
+def _actions(pushes, schedule) -> tuple[dict[int, list], list]:
+    """The pushes and changes by crossing, and the timed ones sorted by time (pushes
+    before changes at one time)."""
+    by_step: dict[int, list] = {}
+    for p in pushes:
+        if p.step is not None:
+            by_step.setdefault(p.step, []).append(("push", p))
+    timed = [(p.t, 0, "push", p) for p in pushes if p.t is not None]
+    for kind, when, values in (schedule.changes if schedule is not None else ()):
+        if kind == "step":
+            by_step.setdefault(int(when), []).append(("switch", values))
+        else:
+            timed.append((float(when), 1, "switch", values))
+    timed.sort(key=lambda e: (e[0], e[1]))
+    return by_step, timed
+
+
+def _at_crossing(run: _Run, y, k: int, t: float, actions: list, controller, project):
+    """At crossing ``k``: its pushes and scheduled changes, then the controller.
+    Returns ``(y, failure, pushed, switched)``."""
+    pushed = switched = False
+    for kind, what in actions:
+        if kind == "push":
+            pushed = True
+            y, failure = run.push(y, what, k, t)
+            if failure:
+                return y, failure, pushed, switched
+        else:
+            switched |= run.set(what, k, t, "schedule")
+    if controller is not None:
+        cs = CourseState(k, t, project(y), _frozen(y), MappingProxyType(dict(run.values)),
+                         run.position(y)[0])
+        ov = dict(controller(cs) or {})
+        if run.terrain is not None:
+            ov = {n: v for n, v in ov.items()
+                  if n not in TERRAIN_OWNED and not n.startswith("terrain.")}
+        switched |= run.set(ov, k, t, "controller")
+    return y, None, pushed, switched
 
 
 def _frozen(y: np.ndarray) -> np.ndarray:
@@ -357,5 +389,7 @@ def _zero(e) -> bool:
 
 def _crossed(system: HybridSystem, ev_k: np.ndarray) -> bool:
     sec = system.section
+    if sec is None:
+        return False
     g = getattr(sec, "guard", -1)
     return bool(np.any(ev_k == g))
