@@ -264,10 +264,10 @@ def test_rough_controller_vs_best_fixed_set():
     repertoire, per-step slopes N(0, 0.02 rad), 100 Monte-Carlo runs per entry, seed 0).
 
     NOT REPRODUCED (measured): the QualitativeController ("survive") falls sooner than the
-    best fixed set (gain_out 0.4, tonic 2.0): about 53 steps against about 120 (300 runs:
-    53.1 [47.7, 59.1] against 122.9 [110.0, 136.2]); it changes set on about half of the
-    crossings as the slope under its foot changes, each change a transient towards
-    another gait. The test asserts that measured truth: the baseline is the largest MFPT
+    best fixed set (gain_out 0.4, tonic 2.0): here 60.3 [49.7, 72.0] steps against 112.3
+    (300 runs: 53.1 [47.7, 59.1] against 122.9 [110.0, 136.2]); it changes set on about
+    half of the crossings as the slope under its foot changes, each change a transient
+    towards another gait. The test asserts that measured truth: the baseline is the largest MFPT
     of the fixed sets (recomputed for the two best), the controller's interval lies below
     the baseline's."""
     from qcmotion.bodies.walker import walker_cpg
