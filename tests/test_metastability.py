@@ -84,6 +84,19 @@ def test_transient_needs_kaplan_meier():
     assert not geo.contains(truth)
 
 
+def test_intervals_cover_at_their_level():
+    """Over 100 repeated experiments (p = 0.05, 400 runs censored at 15 steps) the 95 %
+    intervals of both estimators contain 1/p = 20 in 88 to 99 % of them (binomial spread
+    around 95 %); intervals half as wide would cover about 68 %."""
+    hits = np.zeros(2)
+    for k in range(100):
+        fp = monte_carlo(coin(0.05), [0.0], runs=400, cap=15, seed=100 + k)
+        hits += [km_mean(fp, boot=400, seed=k).contains(20.0), geometric_mle(fp).contains(20.0)]
+    print(f"\ncoverage of 95 % intervals: Kaplan-Meier+tail {hits[0]:.0f} %, "
+          f"geometric MLE {hits[1]:.0f} %")
+    assert np.all((hits >= 88) & (hits <= 99))
+
+
 def test_uncensored_kaplan_meier_is_the_sample_mean():
     fp = FirstPassage(np.array([1, 4, 2, 9]), np.ones(4, dtype=bool), 10)
     assert km_mean(fp).value == pytest.approx(4.0, abs=1e-12)
@@ -168,6 +181,24 @@ def test_bad_arguments_name_the_field(call):
         call()
 
 
+def test_rough_bad_input_is_an_input_error(cpg_gait):
+    """Out-of-range slope noise, a model without a slope, control names that are no
+    parameters, a controller without control names, a bad step count: InputError."""
+    from qcmotion.control.rough import rough_scenario, rough_step_map
+    from qcmotion.models import get_model
+
+    w, _ = cpg_gait
+    for call in (lambda: rough_step_map(w, sigma=2.0), lambda: rough_step_map(w, sigma=0.01,
+                                                                              mean=2.0),
+                 lambda: rough_step_map(get_model("ball"), sigma=0.01),
+                 lambda: rough_step_map(w, sigma=0.01, controller=lambda s: None),
+                 lambda: rough_step_map(w, sigma=0.01, controller=lambda s: None,
+                                        control=("osc.nope",)),
+                 lambda: rough_scenario(w, None, steps=0)):
+        with pytest.raises(InputError):
+            call()
+
+
 def test_visits_mesh_matches_the_ar1_quadrature():
     """The default mesh (start state + states visited by Monte Carlo) on the AR(1) map."""
     truth = ar1_mfpt(1.4)
@@ -198,6 +229,7 @@ def cpg_gait():
     return w, z[0]
 
 
+@pytest.mark.slow
 def test_walker_chain_agrees_with_monte_carlo(cpg_gait):
     """walker-cpg (default set) on per-step slopes N(0, 0.025 rad): the Markov-chain MFPT
     (500 mesh states from visited states, 40 draws each) and the Monte-Carlo MFPT (1000
