@@ -84,6 +84,19 @@ def test_transient_needs_kaplan_meier():
     assert not geo.contains(truth)
 
 
+def test_intervals_cover_at_their_level():
+    """Over 100 repeated experiments (p = 0.05, 400 runs censored at 15 steps) the 95 %
+    intervals of both estimators contain 1/p = 20 in 88 to 99 % of them (binomial spread
+    around 95 %); intervals half as wide would cover about 68 %."""
+    hits = np.zeros(2)
+    for k in range(100):
+        fp = monte_carlo(coin(0.05), [0.0], runs=400, cap=15, seed=100 + k)
+        hits += [km_mean(fp, boot=400, seed=k).contains(20.0), geometric_mle(fp).contains(20.0)]
+    print(f"\ncoverage of 95 % intervals: Kaplan-Meier+tail {hits[0]:.0f} %, "
+          f"geometric MLE {hits[1]:.0f} %")
+    assert np.all((hits >= 88) & (hits <= 99))
+
+
 def test_uncensored_kaplan_meier_is_the_sample_mean():
     fp = FirstPassage(np.array([1, 4, 2, 9]), np.ones(4, dtype=bool), 10)
     assert km_mean(fp).value == pytest.approx(4.0, abs=1e-12)
@@ -168,6 +181,24 @@ def test_bad_arguments_name_the_field(call):
         call()
 
 
+def test_rough_bad_input_is_an_input_error(cpg_gait):
+    """Out-of-range slope noise, a model without a slope, control names that are no
+    parameters, a controller without control names, a bad step count: InputError."""
+    from qcmotion.control.rough import rough_scenario, rough_step_map
+    from qcmotion.models import get_model
+
+    w, _ = cpg_gait
+    for call in (lambda: rough_step_map(w, sigma=2.0), lambda: rough_step_map(w, sigma=0.01,
+                                                                              mean=2.0),
+                 lambda: rough_step_map(get_model("ball"), sigma=0.01),
+                 lambda: rough_step_map(w, sigma=0.01, controller=lambda s: None),
+                 lambda: rough_step_map(w, sigma=0.01, controller=lambda s: None,
+                                        control=("osc.nope",)),
+                 lambda: rough_scenario(w, None, steps=0)):
+        with pytest.raises(InputError):
+            call()
+
+
 def test_visits_mesh_matches_the_ar1_quadrature():
     """The default mesh (start state + states visited by Monte Carlo) on the AR(1) map."""
     truth = ar1_mfpt(1.4)
@@ -198,6 +229,7 @@ def cpg_gait():
     return w, z[0]
 
 
+@pytest.mark.slow
 def test_walker_chain_agrees_with_monte_carlo(cpg_gait):
     """walker-cpg (default set) on per-step slopes N(0, 0.025 rad): the Markov-chain MFPT
     (500 mesh states from visited states, 40 draws each) and the Monte-Carlo MFPT (1000
@@ -252,3 +284,51 @@ def test_rough_step_map_is_the_course_driver_with_per_step_slopes(cpg_gait):
                     for k in range(len(slopes))])
     assert np.array_equal(got[0], zs[0])
     assert np.max(np.abs(got - np.array(zs))) < 1e-9
+
+
+ROUGH_KEYS = {"success", "steps", "distance", "falls", "switches", "failure",
+              "figure_of_merit", "params_per_step"}
+
+
+@pytest.mark.slow
+def test_rough_controller_vs_best_fixed_set():
+    """`rough` must-show: the controller's MFPT against the best fixed set's (default
+    repertoire, per-step slopes N(0, 0.02 rad), 100 Monte-Carlo runs per entry, seed 0).
+
+    NOT REPRODUCED (measured): the QualitativeController ("survive") falls sooner than the
+    best fixed set (gain_out 0.4, tonic 2.0): here 60.3 [49.7, 72.0] steps against 112.3
+    (300 runs: 53.1 [47.7, 59.1] against 122.9 [110.0, 136.2]); it changes set on about
+    half of the crossings as the slope under its foot changes, each change a transient
+    towards another gait. The test asserts that measured truth: the baseline is the largest MFPT
+    of the fixed sets (recomputed for the two best), the controller's interval lies below
+    the baseline's."""
+    from qcmotion.bodies.walker import walker_cpg
+    from qcmotion.control.repertoire import default_repertoire
+    from qcmotion.control.rough import rough_mfpt, rough_scenario
+
+    w = walker_cpg()
+    rep = default_repertoire(w, progress=False)
+    out = rough_scenario(w, rep, seed=0, sigma=0.02, runs=100, steps=30)
+    base = out["baseline"]
+    assert set(out) == ROUGH_KEYS | {"baseline"} and set(base) == ROUGH_KEYS
+    ctl_e, _, _ = rough_mfpt(w, rep, controller=_controller(rep), sigma=0.02, runs=100,
+                             seed=0)
+    fixed = [rough_mfpt(w, rep, c, sigma=0.02, runs=100, seed=0)
+             for c in ({"osc.gain_out": 0.4, "osc.tonic": 2.0},
+                       {"osc.gain_out": 0.6, "osc.tonic": 1.5})]
+    best = max(e.value for e, _, _ in fixed if e is not None)
+    print(f"\nrough, sigma 0.02: controller MFPT {out['figure_of_merit']:.1f} "
+          f"[{ctl_e.low:.1f}, {ctl_e.high:.1f}] ({out['switches']} switches in "
+          f"{out['steps']} demonstration steps); best fixed set "
+          f"{base['params_per_step'][0]} MFPT {base['figure_of_merit']:.1f}; "
+          f"claim (controller > best fixed): {out['figure_of_merit'] > base['figure_of_merit']}")
+    assert out["figure_of_merit"] == pytest.approx(ctl_e.value)
+    assert base["figure_of_merit"] == pytest.approx(best)
+    best_e = max((e for e, _, _ in fixed), key=lambda e: e.value)
+    assert ctl_e.high < best_e.low  # not reproduced: significantly worse
+
+
+def _controller(rep):
+    from qcmotion.control.controller import QualitativeController
+
+    return QualitativeController(rep, "survive")
