@@ -332,3 +332,14 @@ def _controller(rep):
     from qcmotion.control.controller import QualitativeController
 
     return QualitativeController(rep, "survive")
+
+
+def test_explicit_zero_transitions_are_no_edges():
+    """A stored zero (a transition no resampled draw took) is no edge: state 0 stays put
+    for ever (closed class, m = inf) although its row stores a zero towards state 1."""
+    import scipy.sparse as sps
+
+    P = sps.csr_matrix((np.array([1.0, 0.0, 0.5, 0.5]),
+                        (np.array([0, 0, 1, 1]), np.array([0, 1, 1, 2]))), shape=(2, 3))
+    assert P.nnz == 4
+    assert expected_steps(P).tolist() == [np.inf, 2.0]

@@ -127,6 +127,7 @@ def _resampled(P, k: int, rng: np.random.Generator) -> tuple[float, float]:
     hits = np.bincount(np.searchsorted(keys, u, side="right"), minlength=len(keys))
     R = P.copy()
     R.data = hits[:len(keys)] / k
+    R.eliminate_zeros()  # a transition not redrawn is no edge of the graph
     return float(expected_steps(R)[0]), metastable_steps(R)
 
 
@@ -150,6 +151,7 @@ def expected_steps(P: np.ndarray) -> np.ndarray:
     from scipy.sparse.linalg import splu
 
     P = sps.csr_matrix(P)
+    P.eliminate_zeros()
     M = P.shape[0]
     Q = P[:, :-1].tocsr()
     fall = np.asarray(P[:, -1].todense()).ravel()
