@@ -21,6 +21,7 @@ Example:
 from __future__ import annotations
 
 import argparse
+import sys
 
 from qcmotion.commands._args import LIMITS, add_common, add_seed, bounded_int
 
@@ -105,8 +106,12 @@ def run(args: argparse.Namespace) -> int:
     if name == "push" and setting.pushes:
         name = "custom"
     fixed = _fixed(args, system, rep)
+    from qcmotion.control.compare import runs
+    from qcmotion.control.metastability import progress_bar
+
     try:
-        res = compare(system, rep, name, setting, params, fixed)
+        with progress_bar(sys.stderr.isatty(), runs(rep), f"qcm control {name}") as bar:
+            res = compare(system, rep, name, setting, params, fixed, bar)
     except KeyError as exc:  # a parameter the repertoire names that the model lacks
         raise InputError(f"--repertoire: parameter {exc} is not one of model "
                          f"'{system.name}''s") from None

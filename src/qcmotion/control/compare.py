@@ -30,8 +30,8 @@ from qcmotion.control.scenarios import (
     steps_to_gait,
 )
 
-__all__ = ["compare", "largest_push", "better", "score", "demo_push", "SPEED_TOL", "PUSH_STEP",
-           "PUSH_MAX"]
+__all__ = ["compare", "runs", "largest_push", "better", "score", "demo_push", "SPEED_TOL",
+           "PUSH_STEP", "PUSH_MAX"]
 
 #: Speed tracking counts as success within this relative error.
 SPEED_TOL = 0.05
@@ -145,7 +145,8 @@ def _names(rep: Any) -> tuple[str, ...]:
 
 def compare(system: Any, rep: Any, name: str, setting: Setting,
             params: Mapping[str, float] | None = None,
-            fixed: Mapping[str, float] | None = None) -> dict:
+            fixed: Mapping[str, float] | None = None,
+            advance: Callable[[int], None] = lambda n=1: None) -> dict:
     """The ``qcm control`` JSON of scenario ``name`` on ``setting``.
 
     Arguments:
@@ -156,6 +157,8 @@ def compare(system: Any, rep: Any, name: str, setting: Setting,
         setting: the course.
         params: the model's parameter overrides (the controller's start parameters).
         fixed: run this fixed control set instead of the controller.
+        advance: called once per fixed set and once for the controller's run (a progress
+            bar's ``advance``; see :func:`runs`).
 
     Returns:
         ``{"success", "steps", "distance", "falls", "switches", "failure",
@@ -165,13 +168,14 @@ def compare(system: Any, rep: Any, name: str, setting: Setting,
     pd = system.param_dict(params)
     start = {n: float(pd[n]) for n in _names(rep)}
     if name == "push" and not setting.pushes:
-        return _compare_push(system, rep, setting, params, fixed, start)
+        return _compare_push(system, rep, setting, params, fixed, start, advance)
     section = tuple(system.section.free)
     results: list[tuple[Outcome, dict]] = []
     for ctl in fixed_sets(rep):
         c = run_setting(system, setting, dict(params, **ctl))
         fig, ok = score(name, c, setting, section)
         results.append((outcome(c, _names(rep), dict(start, **ctl), fig, ok), ctl))
+        advance(1)
     base = _best(name, results)
     if fixed is not None:
         c = run_setting(system, setting, dict(params, **fixed))
@@ -210,21 +214,27 @@ def demo_push(fig_m: Mapping[str, float], fig_b: Mapping[str, float],
     return mid if d == "forward" else -mid
 
 
-def _compare_push(system, rep, setting, params, fixed, start) -> dict:
+def runs(rep: Any) -> int:
+    """The number of :func:`compare`'s ``advance`` calls: the fixed sets and the run."""
+    return len(fixed_sets(rep)) + 1
+
+
+def _compare_push(system, rep, setting, params, fixed, start, advance) -> dict:
     """Push scenario: every fixed set pushed on its own gait; the controller (or the
     ``fixed`` set) starts on the best fixed set's gait with its parameters."""
-    runs = []
+    pushed = []
     for ctl in fixed_sets(rep):
         if _gait_start(system, rep, ctl, params) is None:
             continue  # no gait to push
         run = _push_runner(system, rep, setting, params, ctl, None)
-        runs.append((_push_figure(run, setting.push_step), run, ctl))
-    if not runs:
+        pushed.append((_push_figure(run, setting.push_step), run, ctl))
+        advance(1)
+    if not pushed:
         from qcmotion.core.system import InputError
 
         raise InputError("push scenario: no fixed set of the repertoire has a stable gait "
                          "in this environment")
-    fig_b, run_b, ctl_b = max(runs, key=lambda t: _key("push", t[0]))
+    fig_b, run_b, ctl_b = max(pushed, key=lambda t: _key("push", t[0]))
     if fixed is not None:
         run_m = _push_runner(system, rep, setting, params, dict(fixed), None)
         ctl_m = dict(fixed)

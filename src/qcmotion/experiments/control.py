@@ -186,10 +186,15 @@ def _run_control(ctx: Context) -> Result:
     res = Result()
     m = ctx.model("walker-cpg")
     rep = default_repertoire(m, progress=False)
-    _terrain(res, m, rep)
-    _push(res, m, rep, ctx.pick(0.02, 0.01))
-    _speed(res, m, rep)
-    _start(res, m, rep)
+    from qcmotion.core.system import InputError
+
+    parts = ((_terrain, "4.2-terrain", ()), (_push, "4.2-push", (ctx.pick(0.02, 0.01),)),
+             (_speed, "4.2-speed", ()), (_start, "4.2-start", ()))
+    for part, cid, extra in parts:
+        try:
+            part(res, m, rep, *extra)
+        except InputError as exc:  # e.g. a repertoire with no stable gait to steer to
+            res.check(cid, False, None, reason=str(exc))
     return res
 
 
