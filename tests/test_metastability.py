@@ -183,13 +183,14 @@ def test_bad_arguments_name_the_field(call):
 
 def test_rough_bad_input_is_an_input_error(cpg_gait):
     """Out-of-range slope noise, a model without a slope, control names that are no
-    parameters, a controller without control names, a bad step count: InputError."""
+    parameters, a controller without control names or setting another parameter, a bad
+    step count: InputError."""
     from qcmotion.control.rough import rough_scenario, rough_step_map
     from qcmotion.models import get_model
 
-    w, _ = cpg_gait
-    for call in (lambda: rough_step_map(w, sigma=2.0), lambda: rough_step_map(w, sigma=0.01,
-                                                                              mean=2.0),
+    w, z0 = cpg_gait
+    for call in (lambda: rough_step_map(w, sigma=2.0),
+                 lambda: rough_step_map(w, sigma=0.01, mean=2.0),
                  lambda: rough_step_map(get_model("ball"), sigma=0.01),
                  lambda: rough_step_map(w, sigma=0.01, controller=lambda s: None),
                  lambda: rough_step_map(w, sigma=0.01, controller=lambda s: None,
@@ -197,6 +198,11 @@ def test_rough_bad_input_is_an_input_error(cpg_gait):
                  lambda: rough_scenario(w, None, steps=0)):
         with pytest.raises(InputError):
             call()
+    # a controller that sets a parameter it does not control (the terrain's slope)
+    step = rough_step_map(w, sigma=0.01, controller=lambda s: {"slope": 0.1},
+                          control=("osc.tonic",))
+    with pytest.raises(InputError, match="slope"):
+        step(np.append(z0, 1.0)[None, :], np.random.default_rng(0))
 
 
 def test_visits_mesh_matches_the_ar1_quadrature():

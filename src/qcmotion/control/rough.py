@@ -140,6 +140,9 @@ def rough_step_map(system, params: Mapping[str, float] | None = None, *, sigma: 
                 new = controller(_crossing(Z[k, :d].copy(), Y0[k].copy(),
                                            dict(zip(names, P[k].tolist(), strict=True))))
                 for n, v in (new or {}).items():
+                    if n not in control:
+                        raise InputError(f"controller: it set '{n}', which is not one of "
+                                         f"the control parameters {', '.join(control)}")
                     P[k, names.index(n)] = float(v)
         Y, _, S, _ = batch_step_map(system, Y0, P, n=1, section=sec, solver=solver,
                                     t_max=float(t_max))
