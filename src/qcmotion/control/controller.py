@@ -341,7 +341,11 @@ class QualitativeController:
         reason, tipping distance to the target)``; see the module docstring."""
         pick, gait, reason, d = self._choose(z, params)
         gz = None if pick is None else self._gait_z(pick, gait)
-        self._last = None if gz is None else (pick, gait, float(np.linalg.norm(z - gz)))
+        if gz is None:
+            self._last = None
+        else:
+            dz = z - gz
+            self._last = (pick, gait, math.sqrt(float(dz @ dz)))
         return pick, reason, d
 
     def _choose(self, z: np.ndarray, params: Mapping[str, float]):
@@ -385,9 +389,9 @@ class QualitativeController:
         z = np.asarray(state.z, dtype=np.float64)
         i, reason, d = self.choose(z, state.params)
         self.decisions.append(Decision(int(state.step), -1 if i is None else i, reason, d))
-        self._switches += reason in ("direct", "path", "holding")
-        if i is None:
+        if i is None or reason in ("keep", "none", "outside"):
             return None
+        self._switches += 1
         new = {n: self._params[i][n] for n in self.control}
         if all(abs(new[n] - float(state.params.get(n, math.nan))) <= 1e-12 for n in new):
             return None
