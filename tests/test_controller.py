@@ -155,12 +155,17 @@ def test_keeps_a_set_whose_gait_the_state_approaches_despite_a_label_miss():
     # re-planned from the labels: set 1 holds it.
     rep = FakeRep([(0.0, 0.0, 0.40, 0.5, (0.6, 1.0), 0.5), (0.0, 1.0, 0.30, 0.5, (0.0, 3.0))])
     c = QualitativeController(rep, "speed=0.40")
-    assert c(state(0.9, gain=1.0)) == {"gain": 0.0}            # held: direct
-    assert c(state(0.55, gain=0.0)) is None                    # label misses, 0.05 < 0.4
+    assert c(state(0.9, gain=1.0, step=1)) == {"gain": 0.0}    # held: direct
+    assert c(state(0.55, gain=0.0, step=2)) is None            # label misses, 0.05 < 0.4
     assert c.decisions[-1].reason == "keep"
-    assert c(state(0.52, gain=0.0)) is None                    # still approaching
-    assert c(state(2.5, gain=0.0)) == {"gain": 1.0}            # pushed away: set 1 holds
+    assert c(state(0.52, gain=0.0, step=3)) is None            # still approaching
+    assert c(state(2.5, gain=0.0, step=4)) == {"gain": 1.0}            # pushed away: set 1 holds
     assert c.decisions[-1].reason == "holding"
+    # the memory links consecutive crossings only: the same approach reported at one
+    # crossing (another walker each time, as a Markov step map calls it) is not trusted
+    c = QualitativeController(rep, "speed=0.40")
+    assert c(state(0.9, gain=1.0, step=0)) == {"gain": 0.0}
+    assert c(state(0.55, gain=0.0, step=0)) == {"gain": 1.0}   # label miss, no memory
 
 
 def test_a_state_outside_the_basin_samples_is_not_classified():

@@ -257,7 +257,8 @@ class QualitativeController:
                             for k, v in self._groups.items() for i in v}
         self.decisions: deque[Decision] = deque(maxlen=MAX_DECISIONS)
         self._switches = 0
-        self._last: tuple[int, int, float] | None = None
+        self._last: tuple[int, int, float, int] | None = None
+        self._step = 0
 
     # ---------------------------------------------------------------- setup
     def _set_scores(self, i: int, fractions: np.ndarray | None) -> list[float]:
@@ -330,22 +331,26 @@ class QualitativeController:
         crossing (a basin is forward invariant under its set, so a label that says
         otherwise is a sampling error of the stored basin); -1 when not."""
         last = self._last
-        if cur is None or last is None or last[0] != cur:
+        if cur is None or last is None or last[0] != cur or self._step != last[3] + 1:
             return -1
         gz = self._gait_z(cur, last[1])
         return last[1] if gz is not None and float(np.linalg.norm(z - gz)) < last[2] else -1
 
-    def choose(self, z: np.ndarray, params: Mapping[str, float]) -> tuple[int | None, str,
-                                                                          float]:
-        """The set for section state ``z`` under parameters ``params``: ``(set or None,
-        reason, tipping distance to the target)``; see the module docstring."""
+    def choose(self, z: np.ndarray, params: Mapping[str, float],
+               step: int | None = None) -> tuple[int | None, str, float]:
+        """The set for section state ``z`` under parameters ``params`` at crossing ``step``:
+        ``(set or None, reason, tipping distance to the target)``; see the module
+        docstring. The forward-invariance memory links only consecutive crossings of one
+        run (``step`` one more than the last call's), so one controller may also serve many
+        walkers in turn (a Markov step map calls it with ``step`` 0)."""
+        self._step = -10 if step is None else int(step)
         pick, gait, reason, d = self._choose(z, params)
         gz = None if pick is None else self._gait_z(pick, gait)
         if gz is None:
             self._last = None
         else:
             dz = z - gz
-            self._last = (pick, gait, math.sqrt(float(dz @ dz)))
+            self._last = (pick, gait, math.sqrt(float(dz @ dz)), self._step)
         return pick, reason, d
 
     def _choose(self, z: np.ndarray, params: Mapping[str, float]):
@@ -387,7 +392,7 @@ class QualitativeController:
         """Parameter overrides for the next step (only the control names), or None to keep
         the current ones."""
         z = np.asarray(state.z, dtype=np.float64)
-        i, reason, d = self.choose(z, state.params)
+        i, reason, d = self.choose(z, state.params, int(state.step))
         self.decisions.append(Decision(int(state.step), -1 if i is None else i, reason, d))
         if i is None or reason in ("keep", "none", "outside"):
             return None
