@@ -15,20 +15,15 @@ Example:
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
 
 from qcmotion.analysis.sweep_spec import SweepSpec
 from qcmotion.core.system import InputError
+from qcmotion.io.store import open_partial_group, partial_path
 
 __all__ = ["partial_path", "open_partial", "finished", "finish"]
-
-
-def partial_path(out: Path) -> Path:
-    """The hidden partial store of target ``out``."""
-    return out.with_name(f".{out.name}.partial")
 
 
 def finished(out: Path, spec: SweepSpec, resume: bool):
@@ -61,26 +56,17 @@ def open_partial(path: Path, spec: SweepSpec, names: list[str], resume: bool):
     Raises:
         InputError: ``resume`` onto the partial store of another sweep.
     """
-    import zarr
-
     per = spec.per_point
-    if resume and path.exists():
-        g = zarr.open_group(str(path), mode="a")
-        if g.attrs.get("spec") != spec.to_json():
-            raise InputError(f"--resume: the partial store {path} was made by another "
-                             "sweep (model, grid, metrics or settings differ); run without "
-                             "--resume to start again")
-        return g
-    if path.exists():
-        shutil.rmtree(path)  # our own hidden partial store of an abandoned run
-    g = zarr.open_group(str(path), mode="w", zarr_format=2)
-    for name in names:
-        g.create_array(name, shape=(spec.size * per,), chunks=(spec.chunk * per,),
-                       dtype="float64", fill_value=np.nan)
-    g.create_array("chunk_done", shape=(spec.n_chunks,), chunks=(1,), dtype="int8",
-                   fill_value=0)
-    g.attrs["spec"] = spec.to_json()
-    return g
+
+    def create(g) -> None:
+        for name in names:
+            g.create_array(name, shape=(spec.size * per,), chunks=(spec.chunk * per,),
+                           dtype="float64", fill_value=np.nan)
+        g.create_array("chunk_done", shape=(spec.n_chunks,), chunks=(1,), dtype="int8",
+                       fill_value=0)
+
+    return open_partial_group(path, "spec", spec.to_json(), resume,
+                              "sweep (model, grid, metrics or settings", create)
 
 
 def finish(spec: SweepSpec, names: list[str], g, out: Path, attrs: dict, extra=None):

@@ -15,22 +15,16 @@ Example:
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
 
-from qcmotion.core.system import InputError
+from qcmotion.io.store import open_partial_group, partial_path
 
 __all__ = ["partial_path", "open_partial", "PHASES", "write_set", "read_gaits"]
 
 #: Per-set phases, in build order.
 PHASES = ("search", "continue", "basins")
-
-
-def partial_path(out: Path) -> Path:
-    """The hidden partial store of target ``out``."""
-    return out.with_name(f".{out.name}.partial")
 
 
 def _create(g, n_sets: int, n_att: int, m: int, n_feat: int, n_samples: int) -> None:
@@ -60,21 +54,9 @@ def open_partial(path: Path, key: str, resume: bool, dims: tuple[int, int, int, 
     Raises:
         InputError: ``resume`` onto the partial store of another repertoire.
     """
-    import zarr
-
-    if resume and path.exists():
-        g = zarr.open_group(str(path), mode="a")
-        if g.attrs.get("key") != key:
-            raise InputError(f"--resume: the partial store {path} was made by another "
-                             "repertoire (model, grid or settings differ); run without "
-                             "--resume to start again")
-        return g
-    if path.exists():
-        shutil.rmtree(path)  # our own hidden partial store of an abandoned build
-    g = zarr.open_group(str(path), mode="w", zarr_format=2)
-    _create(g, *dims)
-    g.attrs["key"] = key
-    return g
+    return open_partial_group(path, "key", key, resume,
+                              "repertoire (model, grid or settings",
+                              lambda g: _create(g, *dims))
 
 
 def write_set(g, phase: str, i: int, values: dict[str, np.ndarray]) -> None:

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from qcmotion.core.simulate import merged_rows
 from qcmotion.core.system import GuardSection, HybridSystem
 
 __all__ = ["Trace", "Records", "section_projector"]
@@ -45,12 +46,7 @@ class Trace:
         """One kernel call's ``simulate_arrays`` result ``out``, its step starting at
         absolute time ``t_start``, run with ``values`` in the course frame ``frame``."""
         t, y, ev_t, ev_k, ev_pre, ev_post, status, t_stop, y_stop = out
-        times = np.concatenate([t, ev_t, ev_t, [t_stop]])
-        rows = np.concatenate([y, ev_pre, ev_post, y_stop[None, :]], axis=0)
-        kind = np.concatenate([np.zeros(len(t)), np.ones(len(ev_t)), 2 * np.ones(len(ev_t)),
-                               [3]]).astype(np.int8)
-        order = np.lexsort((kind, times))
-        times, rows, kind = times[order], rows[order], kind[order]
+        times, rows, kind = merged_rows(t, y, ev_t, ev_pre, ev_post, t_stop, y_stop)
         self.parts.append((times + t_start, rows, kind, dict(values), frame))
         self.events += [(float(te) + t_start, int(ke)) for te, ke in zip(ev_t, ev_k,
                                                                          strict=True)]

@@ -32,6 +32,7 @@ __all__ = [
     "StepResult",
     "simulate",
     "simulate_arrays",
+    "merged_rows",
     "step_map",
     "batch_step_map",
     "batch_flow_map",
@@ -204,6 +205,33 @@ def simulate_arrays(system: HybridSystem, y0: np.ndarray, p: np.ndarray, t_end: 
             int(status), float(t_stop), y_stop)
 
 
+def merged_rows(t: np.ndarray, y: np.ndarray, ev_t: np.ndarray, ev_pre: np.ndarray,
+                ev_post: np.ndarray, t_stop: float, y_stop: np.ndarray):
+    """Grid rows, one row before and one after every event, and the stop row, in time order.
+
+    Arguments:
+        t, y: the uniform output grid of :func:`simulate_arrays`.
+        ev_t, ev_pre, ev_post: event times and the states just before / after each.
+        t_stop, y_stop: where the run stopped.
+
+    Returns:
+        ``(times, rows, kind)`` with ``kind`` 0 = grid, 1 = before an event, 2 = after it,
+        3 = the stop row (at equal times: grid, before, after, stop).
+
+    Example:
+        >>> import numpy as np
+        >>> merged_rows(np.array([0.0, 1.0]), np.zeros((2, 1)), np.array([0.5]),
+        ...             np.ones((1, 1)), 2 * np.ones((1, 1)), 1.0, np.zeros(1))[2].tolist()
+        [0, 1, 2, 0, 3]
+    """
+    times = np.concatenate([t, ev_t, ev_t, [t_stop]])
+    rows = np.concatenate([y, ev_pre, ev_post, y_stop[None, :]], axis=0)
+    kind = np.concatenate([np.zeros(len(t)), np.ones(len(ev_t)), 2 * np.ones(len(ev_t)),
+                           [3]]).astype(np.int8)
+    order = np.lexsort((kind, times))
+    return times[order], rows[order], kind[order]
+
+
 def simulate(system: HybridSystem, x0: Mapping[str, float] | Sequence[float] | None = None,
              params: Mapping[str, float] | None = None, t_end: float = 10.0,
              dt: float = 0.01, solver: Solver = Solver(), t0: float = 0.0,
@@ -238,13 +266,7 @@ def simulate(system: HybridSystem, x0: Mapping[str, float] | Sequence[float] | N
         validate_state(y0, dict(zip(system.param_names, p.tolist(), strict=True)))
     t, y, ev_t, ev_k, ev_pre, ev_post, status, t_stop, y_stop = simulate_arrays(
         system, y0, p, t_end, dt, solver, t0, max_events, crossings, section)
-    # merge grid and events (pre and post rows at each event time)
-    times = np.concatenate([t, ev_t, ev_t, [t_stop]])
-    rows = np.concatenate([y, ev_pre, ev_post, y_stop[None, :]], axis=0)
-    kind = np.concatenate([np.zeros(len(t)), np.ones(len(ev_t)), 2 * np.ones(len(ev_t)),
-                           [3]]).astype(np.int8)
-    order = np.lexsort((kind, times))
-    times, rows, kind = times[order], rows[order], kind[order]
+    times, rows, kind = merged_rows(t, y, ev_t, ev_pre, ev_post, t_stop, y_stop)
     keep = np.ones(len(times), bool)
     keep[-1] = kind[-1] != 3 or t_stop > (t[-1] if len(t) else -np.inf)
     times, rows, kind = times[keep], rows[keep], kind[keep]

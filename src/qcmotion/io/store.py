@@ -30,7 +30,7 @@ from qcmotion.core.system import InputError
 from qcmotion.io.jsonable import dumps
 
 __all__ = ["write_dataset", "write_json", "atomic_path", "check_target", "is_qcmotion_store",
-           "STORE_MARKER", "DATASET_FORMATS"]
+           "partial_path", "open_partial_group", "STORE_MARKER", "DATASET_FORMATS"]
 
 DATASET_FORMATS = (".csv", ".nc", ".zarr")
 
@@ -214,3 +214,48 @@ def write_json(obj: Any, path: str | os.PathLike) -> str:
     with atomic_path(path) as tmp:
         tmp.write_text(text + "\n")
     return str(path)
+
+
+def partial_path(out: str | os.PathLike) -> Path:
+    """The hidden partial store of a resumable computation whose target is ``out``.
+
+    Example:
+        >>> partial_path("runs/s.zarr").name
+        '.s.zarr.partial'
+    """
+    out = Path(out)
+    return out.with_name(f".{out.name}.partial")
+
+
+def open_partial_group(path: Path, attr: str, key: str, resume: bool, what: str, create):
+    """Open (``resume``) or create a resumable computation's partial Zarr group.
+
+    Arguments:
+        path: the partial store (:func:`partial_path`).
+        attr: the group attribute that identifies the computation.
+        key: its value for this computation (must match to resume).
+        resume: continue a partial store of the same computation.
+        what: what the computation is, for the error message ("sweep (model, grid ...)").
+        create: ``create(group)`` makes the arrays of a new store.
+
+    Returns:
+        The open ``zarr`` group.
+
+    Raises:
+        InputError: ``resume`` onto the partial store of another computation.
+    """
+    import zarr
+
+    if resume and path.exists():
+        g = zarr.open_group(str(path), mode="a")
+        if g.attrs.get(attr) != key:
+            raise InputError(f"--resume: the partial store {path} was made by another "
+                             f"{what} differ); run without --resume to start again")
+        return g
+    if path.exists():
+        shutil.rmtree(path)  # our own hidden partial store of an abandoned run
+    g = zarr.open_group(str(path), mode="w", zarr_format=2)
+    create(g)
+    g.attrs[attr] = key
+    return g
+
