@@ -90,3 +90,13 @@ def test_section_5_2_walker_without_hip_torque_cannot_walk_flat():
                                                           osc__gain_out=0.0)})
     assert v["5.2-cpg-walks-flat"] == "not reproduced"
     assert v["5.2-cpg-stable-cycle"] == "not reproduced"
+
+
+def test_section_4_2_reversed_sensory_feedback_leaves_nothing_to_steer_to():
+    """osc.h = -4 (the inter-leg angle fed back with the wrong sign): no parameter set of
+    the repertoire walks on any of its slopes, so every control claim must fail (measured,
+    with the reason), not pass by default."""
+    v = _run("4.2", "control", **{"walker-cpg": with_defaults(get_model("walker-cpg"),
+                                                              osc__h=-4.0)})
+    assert set(v) == {"4.2-terrain", "4.2-push", "4.2-speed", "4.2-start"}
+    assert set(v.values()) == {"not reproduced"}
