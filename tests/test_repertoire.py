@@ -216,3 +216,27 @@ def test_dask_worker_processes_build_the_same_repertoire(walker, tmp_path):
             assert np.array_equal(a, b, equal_nan=True), name
         else:
             assert np.array_equal(a, b), name
+
+
+def test_label_reuses_neighbours_only_for_the_same_state(rep):
+    """Asking every set about one state reuses one neighbour query; a different state is
+    looked up afresh: each answer equals a brute-force k-nearest majority vote."""
+    from qcmotion.control.repertoire import K_NEIGHBOURS
+
+    samples = np.asarray(rep.ds["samples"].values, dtype=np.float64)
+    scale = np.asarray(rep.ds["scale"].values, dtype=np.float64)
+    labels = np.asarray(rep.ds["labels"].values).astype(np.int64)
+    rng = np.random.default_rng(5)
+    states = samples[rng.choice(len(samples), 6, replace=False)]
+    states = states + rng.normal(0.0, 0.02, states.shape) * scale
+
+    def brute(i, z):
+        d = np.linalg.norm((samples - z) / scale, axis=1)
+        votes = labels[i, np.argsort(d, kind="stable")[:K_NEIGHBOURS]]
+        counts = np.bincount(votes + 1)
+        best = np.flatnonzero(counts == counts.max()) - 1
+        return int(votes[0]) if votes[0] in best else int(best[0])
+
+    for z in (*states, states[0]):  # the last one repeats the first after others
+        for i in reversed(range(rep.n_sets)):
+            assert rep.label(i, z) == brute(i, z)

@@ -58,8 +58,9 @@ class Repertoire:
         self.tipping: np.ndarray = np.asarray(ds["tipping"].values, dtype=np.float64)
         self._labels = np.asarray(ds["labels"].values)
         self._scale = np.asarray(ds["scale"].values, dtype=np.float64)
-        self._samples = np.asarray(ds["samples"].values, dtype=np.float64)
-        self._tree = None
+        self._samples = np.ascontiguousarray(ds["samples"].values, dtype=np.float64)
+        self._last_z: bytes | None = None
+        self._last_idx = np.zeros(0, dtype=np.int64)
 
     def params(self, i: int) -> dict[str, float]:
         """The grid values of set ``i``."""
@@ -79,17 +80,25 @@ class Repertoire:
     def label(self, i: int, z) -> int:
         """Attractor slot of set ``i`` that section state ``z`` goes to (-1 fall / none),
         by a majority of the :data:`K_NEIGHBOURS` nearest basin samples (standardized
-        coordinates; a tie goes to the nearest sample's label)."""
-        if self._tree is None:
-            from scipy.spatial import cKDTree
+        coordinates; a tie goes to the nearest sample's label). Every set labels the same
+        samples, so the neighbours of the last ``z`` asked about are reused: asking all
+        sets about one state costs one nearest-neighbour query."""
+        from qcmotion.control.knn import vote
 
-            self._tree = cKDTree(self._samples / self._scale)
-        k = min(K_NEIGHBOURS, len(self._samples))
-        _, idx = self._tree.query(np.asarray(z, dtype=np.float64) / self._scale, k=k)
-        votes = self._labels[int(i), np.atleast_1d(idx)].astype(np.int64)
-        counts = np.bincount(votes + 1)
-        best = np.flatnonzero(counts == counts.max()) - 1
-        return int(votes[0]) if votes[0] in best else int(best[0])
+        return vote(self._labels, i, self._neighbours(z))
+
+    def _neighbours(self, z) -> np.ndarray:
+        """Indices of the basin samples nearest ``z``, nearest first (cached for the last
+        state asked about)."""
+        z = np.asarray(z, dtype=np.float64)
+        key = z.tobytes()
+        if key == self._last_z:
+            return self._last_idx
+        from qcmotion.control.knn import nearest
+
+        idx = nearest(self._samples, self._scale, z, min(K_NEIGHBOURS, len(self._samples)))
+        self._last_z, self._last_idx = key, idx
+        return self._last_idx
 
     def index(self, values: dict[str, float]) -> int:
         """The set whose grid values are nearest ``values`` (grid names; others ignored,
