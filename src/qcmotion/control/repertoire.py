@@ -245,12 +245,17 @@ def default_spec(system: HybridSystem) -> RepertoireSpec:
 
 def default_repertoire(system: HybridSystem, progress=True) -> Repertoire:
     """:func:`default_spec`'s repertoire, built once into the qcmotion cache
-    (``$QCMOTION_CACHE_DIR``/repertoires, keyed by model, spec and version) and reused."""
+    (``$QCMOTION_CACHE_DIR``/repertoires, keyed by model, spec and version) and reused;
+    concurrent first uses build it once (a file lock)."""
     from qcmotion import __version__
     from qcmotion.analysis.sweep_spec import model_digest
     from qcmotion.core.codegen import cache_dir
 
     spec = default_spec(system)
     tag = spec.digest(model_digest(system), __version__)
+    from qcmotion.io.store import exclusive_lock
+
     path = cache_dir().parent / "repertoires" / f"{system.name}-{tag}.zarr"
-    return build_repertoire(system, spec, path, resume=True, progress=progress)
+    # two runs on first use: the second waits for the first's build, then loads it
+    with exclusive_lock(path.with_name(path.name + ".lock")):
+        return build_repertoire(system, spec, path, resume=True, progress=progress)

@@ -30,7 +30,8 @@ from qcmotion.core.system import InputError
 from qcmotion.io.jsonable import dumps
 
 __all__ = ["write_dataset", "write_json", "atomic_path", "check_target", "is_qcmotion_store",
-           "partial_path", "open_partial_group", "STORE_MARKER", "DATASET_FORMATS"]
+           "partial_path", "open_partial_group", "exclusive_lock", "STORE_MARKER",
+           "DATASET_FORMATS"]
 
 DATASET_FORMATS = (".csv", ".nc", ".zarr")
 
@@ -258,4 +259,27 @@ def open_partial_group(path: Path, attr: str, key: str, resume: bool, what: str,
     create(g)
     g.attrs[attr] = key
     return g
+
+
+@contextlib.contextmanager
+def exclusive_lock(path: str | os.PathLike):
+    """Hold an exclusive advisory lock on the file ``path`` (created if missing) while
+    inside: other processes asking for the same lock wait. Used where two runs may fill
+    one cache entry at once (e.g. the default repertoire on first use).
+
+    Example:
+        >>> import tempfile, pathlib
+        >>> with exclusive_lock(pathlib.Path(tempfile.mkdtemp()) / "x.lock"):
+        ...     pass
+    """
+    import fcntl
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
