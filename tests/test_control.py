@@ -17,11 +17,10 @@ import pytest
 
 from qcmotion.cli import main
 from qcmotion.control.compare import SPEED_TOL, compare
-from qcmotion.control.repertoire import default_repertoire
+from qcmotion.control.repertoire import cached_repertoire, default_repertoire
 from qcmotion.control.scenarios import (
     SPEEDS,
     GoalSchedule,
-    cached_repertoire,
     default_setting,
     fixed_sets,
     push_spec,

@@ -35,7 +35,8 @@ from qcmotion.control.spec import RepertoireSpec
 from qcmotion.core.system import HybridSystem, InputError
 
 __all__ = ["Repertoire", "RepertoireSpec", "build_repertoire", "load_repertoire",
-           "default_spec", "default_repertoire", "GaitAttractor", "K_NEIGHBOURS"]
+           "default_spec", "default_repertoire", "cached_repertoire", "GaitAttractor",
+           "K_NEIGHBOURS"]
 
 #: Neighbours voting in :meth:`Repertoire.label`.
 K_NEIGHBOURS = 5
@@ -243,19 +244,33 @@ def default_spec(system: HybridSystem) -> RepertoireSpec:
                                 ("slope", (-0.02, 0.0, 0.04))), basin_n=24)
 
 
-def default_repertoire(system: HybridSystem, progress=True) -> Repertoire:
-    """:func:`default_spec`'s repertoire, built once into the qcmotion cache
+def cached_repertoire(system: HybridSystem, spec: RepertoireSpec,
+                      progress=True) -> Repertoire:
+    """The repertoire of ``spec``, built once into the qcmotion cache
     (``$QCMOTION_CACHE_DIR``/repertoires, keyed by model, spec and version) and reused;
-    concurrent first uses build it once (a file lock)."""
+    concurrent first uses build it once (a file lock).
+
+    Arguments:
+        system: the model.
+        spec: the grid and settings.
+        progress: as for :func:`build_repertoire`.
+
+    Returns:
+        The :class:`Repertoire`.
+    """
     from qcmotion import __version__
     from qcmotion.analysis.sweep_spec import model_digest
     from qcmotion.core.codegen import cache_dir
-
-    spec = default_spec(system)
-    tag = spec.digest(model_digest(system), __version__)
     from qcmotion.io.store import exclusive_lock
 
+    tag = spec.digest(model_digest(system), __version__)
     path = cache_dir().parent / "repertoires" / f"{system.name}-{tag}.zarr"
     # two runs on first use: the second waits for the first's build, then loads it
     with exclusive_lock(path.with_name(path.name + ".lock")):
         return build_repertoire(system, spec, path, resume=True, progress=progress)
+
+
+def default_repertoire(system: HybridSystem, progress=True) -> Repertoire:
+    """:func:`default_spec`'s repertoire, built once into the qcmotion cache and reused
+    (:func:`cached_repertoire`)."""
+    return cached_repertoire(system, default_spec(system), progress)

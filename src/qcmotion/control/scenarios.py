@@ -48,7 +48,7 @@ from qcmotion.core.system import InputError
 __all__ = ["SCENARIOS", "TERRAIN", "SPEEDS", "Setting", "Outcome", "GoalSchedule",
            "default_setting", "fixed_sets", "run_setting", "outcome", "rest_state",
            "steps_to_gait", "speed_error", "ON_GAIT", "PUSH_BACK_PHASE", "PUSH_AFTER",
-           "push_spec", "cached_repertoire", "push_course"]
+           "push_spec", "push_course"]
 
 SCENARIOS = ("terrain", "push", "rough", "speed", "start")
 #: The terrain course (x: slope; docs/control.md).
@@ -270,16 +270,3 @@ def push_spec(system: Any) -> Any:
     spec = default_spec(system)
     grid = tuple((n, (0.0,) if n == "slope" else v) for n, v in spec.grid)
     return replace(spec, grid=grid, basin_n=32, basin_box=((-2.8, -0.6), (-2.8, 0.6)))
-
-
-def cached_repertoire(system: Any, spec: Any, progress: bool = False) -> Any:
-    """The repertoire of ``spec``, built once into the qcmotion cache (like
-    :func:`~qcmotion.control.repertoire.default_repertoire`) and reused."""
-    from qcmotion import __version__
-    from qcmotion.analysis.sweep_spec import model_digest
-    from qcmotion.control.repertoire import build_repertoire
-    from qcmotion.core.codegen import cache_dir
-
-    tag = spec.digest(model_digest(system), __version__)
-    path = cache_dir().parent / "repertoires" / f"{system.name}-{tag}.zarr"
-    return build_repertoire(system, spec, path, resume=True, progress=progress)
