@@ -323,3 +323,15 @@ def test_one_version_string_and_spdx_license():
                          capture_output=True, text=True,
                          env=dict(os.environ, PYTHONPATH=str(ROOT / "src")))
     assert out.stdout.strip() == f"qcmotion {qcmotion.__version__}"
+
+
+def test_a_closed_pipe_ends_quietly():
+    """`qcm models --json | head -c 10`: the reader goes away; qcm stops without a
+    traceback or an "internal error" line (exit 141, like a shell's SIGPIPE)."""
+    p = subprocess.Popen([sys.executable, "-m", "qcmotion.cli", "models", "--json"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         env=dict(os.environ))
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 141, err
+    assert err == ""

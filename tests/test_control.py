@@ -177,22 +177,42 @@ def test_rough_scenario_is_wired_to_the_metastability_module(capsys, monkeypatch
 
     seen = {}
 
-    def stub(system, rep, params, *, seed, steps, fixed):
+    def stub(system, rep, params, *, seed, steps, fixed, runs, sigma):
         seen.update(model=system.name, n_sets=rep.n_sets, seed=seed, steps=steps,
-                    fixed=fixed, params=params)
+                    fixed=fixed, params=params, runs=runs, sigma=sigma)
         row = dict.fromkeys(KEYS, 0)
         return dict(row, baseline=dict(row))
 
     monkeypatch.setattr(rough, "rough_scenario", stub)
     code, out, _ = run(capsys, "control", "walker-cpg", "--scenario", "rough", "--seed", "7",
-                       "--steps", "20", "--fixed", "--set", "osc.tonic=1.5", "--json")
+                       "--steps", "20", "--fixed", "--set", "osc.tonic=1.5", "--runs", "9",
+                       "--sigma", "0.03", "--json")
     assert code == 0 and set(json.loads(out)) == KEYS | {"baseline"}
     assert seen == {"model": "walker-cpg", "n_sets": 27, "seed": 7, "steps": 20,
                     "fixed": {"osc.gain_out": 0.4, "osc.tonic": 1.5},
-                    "params": {"osc.tonic": 1.5}}
+                    "params": {"osc.tonic": 1.5}, "runs": 9, "sigma": 0.03}
     code, _, err = run(capsys, "control", "walker-cpg", "--scenario", "rough",
                        "--repertoire", "/nonexistent/rep.zarr", "--json")
     assert code == 2 and "repertoire" in err
+
+
+def test_rough_scenario_runs_from_the_cli(capsys):
+    """The real rough-terrain scenario, small: the controller and the best fixed set by
+    Monte-Carlo MFPT on seeded per-step slopes; the figure of merit is an MFPT in steps
+    (at least 1: the step that falls counts), the baseline the largest MFPT of the fixed
+    sets; a sigma outside (0, 0.2] exits 2."""
+    code, out, err = run(capsys, "control", "walker-cpg", "--scenario", "rough", "--runs",
+                         "6", "--sigma", "0.04", "--steps", "30", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert set(d) == KEYS | {"baseline"}
+    for r in (d, d["baseline"]):
+        assert r["figure_of_merit"] is None or r["figure_of_merit"] >= 1.0
+    print(f"rough (6 runs, sigma 0.04): controller MFPT {d['figure_of_merit']}, best fixed "
+          f"{d['baseline']['figure_of_merit']}")
+    code, _, err = run(capsys, "control", "walker-cpg", "--scenario", "rough", "--sigma",
+                       "0.5", "--json")
+    assert code == 2 and "--sigma" in err
 
 
 def test_animate_writes_the_course(capsys, tmp_path):

@@ -73,6 +73,13 @@ def _caused_by_interrupt(exc: BaseException) -> bool:
     return False
 
 
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so the interpreter's final flush of a closed pipe
+    raises nothing more (Python's advice for SIGPIPE, docs "Note on SIGPIPE")."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
 def _dispatch(args: argparse.Namespace) -> int:
     from qcmotion.core.system import InputError
 
@@ -81,6 +88,9 @@ def _dispatch(args: argparse.Namespace) -> int:
     except InputError as exc:
         print(f"qcm {args.command}: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader went away (`qcm ... | head`): stop quietly
+        _silence_stdout()
+        return 141
     except Exception as exc:
         if _caused_by_interrupt(exc):
             raise KeyboardInterrupt from None

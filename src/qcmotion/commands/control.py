@@ -23,7 +23,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from qcmotion.commands._args import LIMITS, add_common, add_seed, bounded_int
+from qcmotion.commands._args import LIMITS, add_common, add_seed, bounded_float, bounded_int
 
 NAME = "control"
 HELP = "qualitative control: the controller vs the best fixed set on a course"
@@ -50,6 +50,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    default=None, help="crossings to walk (default: the scenario's)")
     p.add_argument("--animate", default=None, metavar="FILE.gif",
                    help="write an animation of the controller's run")
+    p.add_argument("--runs", type=bounded_int(1, LIMITS["seeds"], "the bound on --runs"),
+                   default=200, help="rough: Monte-Carlo walks per set (default 200)")
+    p.add_argument("--sigma", type=bounded_float(0.0, 0.2, open_lo=True), default=0.02,
+                   help="rough: standard deviation of the per-step slope (rad, default "
+                        "0.02, in (0, 0.2])")
 
 
 def _setting(args: argparse.Namespace, system):
@@ -91,14 +96,10 @@ def run(args: argparse.Namespace) -> int:
     if args.scenario == "rough":
         from qcmotion.control import rough
 
-        if not hasattr(rough, "rough_scenario"):
-            raise InputError("--scenario rough: the rough-terrain scenario (mean "
-                             "first-passage time) is not available in this version; "
-                             "allowed here: terrain, push, speed, start")
         rep = _repertoire(args, system)
         fixed = _fixed(args, system, rep)
         emit(rough.rough_scenario(system, rep, params, seed=args.seed, steps=args.steps,
-                                  fixed=fixed), args)
+                                  fixed=fixed, runs=args.runs, sigma=args.sigma), args)
         return 0
     setting = _setting(args, system)
     rep = _repertoire(args, system)
