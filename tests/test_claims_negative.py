@@ -98,5 +98,5 @@ def test_section_4_2_reversed_sensory_feedback_leaves_nothing_to_steer_to():
     with the reason), not pass by default."""
     v = _run("4.2", "control", **{"walker-cpg": with_defaults(get_model("walker-cpg"),
                                                               osc__h=-4.0)})
-    assert set(v) == {"4.2-terrain", "4.2-push", "4.2-speed", "4.2-start"}
+    assert set(v) == {"4.2-terrain", "4.2-push", "4.2-speed", "4.2-start", "4.2-rough"}
     assert set(v.values()) == {"not reproduced"}

@@ -1,6 +1,8 @@
 """Mean first-passage times (Byl & Tedrake 2009): the Monte-Carlo estimators under
 censoring and the Markov chain on a mesh, against analytic MFPTs."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -349,3 +351,16 @@ def test_explicit_zero_transitions_are_no_edges():
                         (np.array([0, 0, 1, 1]), np.array([0, 1, 1, 2]))), shape=(2, 3))
     assert P.nnz == 4
     assert expected_steps(P).tolist() == [np.inf, 2.0]
+
+
+def test_an_interval_with_infinite_resamples_is_inf_not_nan():
+    """24 runs, one late fall and three censored: a third of the bootstrap resamples miss
+    the late fall and have no fall in the tail window (MFPT inf), so the upper bound is
+    inf — order statistics, not an interpolation between two infs (which is NaN)."""
+    from qcmotion.control.metastability import FirstPassage, km_mean
+
+    times = np.array([*range(5, 105, 5), 250, 300, 300, 300])
+    fell = np.array([True] * 21 + [False] * 3)
+    e = km_mean(FirstPassage(times, fell, 300))
+    assert math.isfinite(e.value) and math.isfinite(e.low) and e.low < e.value
+    assert e.high == math.inf

@@ -264,7 +264,9 @@ def km_mean(fp: FirstPassage, confidence: float = 0.95, tail: float = 0.5,
         reps.append(_km_tail_means(*tables(w), tail))
     reps = np.concatenate(reps)
     a = (1.0 - confidence) / 2.0
-    low, high = (float(np.quantile(reps, q)) for q in (a, 1.0 - a))
+    # order statistics, not interpolation: a resample with no fall in the tail window is
+    # inf, and interpolating between two infs gives NaN
+    low, high = (float(np.quantile(reps, q, method="inverted_cdf")) for q in (a, 1.0 - a))
     return MFPT(value, low, high, confidence, "monte-carlo", "kaplan-meier+geometric-tail",
                 fp.runs, fp.falls, fp.censored,
                 {"cap": fp.cap, "horizon": H, "tail_from": int(math.floor(tail * H)),

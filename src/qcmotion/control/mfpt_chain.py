@@ -105,8 +105,11 @@ class Chain:
             rng = np.random.default_rng(seed)
             reps = np.array([_resampled(P, self.samples, rng) for _ in range(boot)])
             a = (1.0 - confidence) / 2.0
-            low, high = (float(np.quantile(reps[:, 0], q)) for q in (a, 1 - a))
-            mlow, mhigh = (float(np.quantile(reps[:, 1], q)) for q in (a, 1 - a))
+            # order statistics: an inf resample must not turn the bound into NaN
+            low, high = (float(np.quantile(reps[:, 0], q, method="inverted_cdf"))
+                         for q in (a, 1 - a))
+            mlow, mhigh = (float(np.quantile(reps[:, 1], q, method="inverted_cdf"))
+                           for q in (a, 1 - a))
         return MFPT(float(value), low, high, confidence, "markov-chain", "fundamental-matrix",
                     len(self.mesh), int(round(self.counts[:, -1].sum())), 0,
                     {"samples": self.samples, "radius": self.radius, "beyond": self.beyond,

@@ -7,8 +7,9 @@ Claims (one per scenario of :mod:`qcmotion.control.scenarios`, the default reper
 ``walker-cpg``): ``terrain`` (every fixed set falls somewhere on the course, the controller
 walks it whole), ``push`` (the controller survives strictly larger hip impulses than the
 best fixed set, forward and backward), ``speed`` (three goal speeds tracked within 5 %
-from three steps after each change) and ``start`` (from rest to a gait). The mean
-first-passage time on rough terrain is measured by :mod:`qcmotion.control.metastability`.
+from three steps after each change), ``start`` (from rest to a gait) and ``rough`` (a
+larger mean first-passage time on random per-step slopes than the best fixed set,
+:mod:`qcmotion.control.rough`).
 
 Example:
     >>> [e.key for e in EXPERIMENTS]
@@ -180,6 +181,54 @@ def _start(res: Result, m, rep) -> None:
                          "x1 = 0.1", on_gait="consecutive section states within 1e-3")
 
 
+def _rough(res: Result, m, rep, runs: int, cap: int, seed: int) -> None:
+    from qcmotion.control.controller import QualitativeController
+    from qcmotion.control.rough import SIGMA, rough_mfpt
+    from qcmotion.control.scenarios import fixed_sets
+
+    kw = dict(sigma=SIGMA, runs=runs, cap=cap, seed=seed)
+    rows = []
+    for ctl in fixed_sets(rep):
+        e, control, _ = rough_mfpt(m, rep, ctl, **kw)
+        if e is not None:
+            rows.append((_short(control), e))
+    if not rows:
+        res.check("4.2-rough", False, None, reason="no fixed set of the repertoire has a "
+                  "stable gait to start on")
+        return
+    e_c, _, _ = rough_mfpt(m, rep, {}, controller=QualitativeController(rep, "survive"),
+                           **kw)
+    name_b, e_b = max(rows, key=lambda r: r[1].value)
+    with figure(res, "control_rough", "§1 (no figure in the report): mean first-passage "
+                f"time (steps before a fall; Monte Carlo, {runs} runs capped at {cap} "
+                f"steps, per-step slopes N(0, {SIGMA:g}) rad, the same seeded slopes for "
+                "every entry) of each fixed set with a gait and of the qualitative "
+                "controller (goal survive), with 95 % intervals.", "Rough ground: MFPT",
+                n=1, width=5.4, height=3.6) as (_, (ax,)):
+        entries = rows + [("controller", e_c)]
+        vals = [e.value for _, e in entries]
+        lo = [e.value - e.low for _, e in entries]
+        hi = [min(e.high, 10 * cap) - e.value for _, e in entries]
+        cols = [CYCLE] * len(rows) + [CONTROLLER]
+        ax.barh(np.arange(len(vals)), vals, xerr=[lo, hi], color=cols)
+        ax.set_yticks(np.arange(len(vals)), [n for n, _ in entries], fontsize=7)
+        ax.set_xlabel("mean first-passage time [steps]")
+    if e_c.low > e_b.high:
+        verdict, reason = True, None
+    elif e_c.high < e_b.low:
+        verdict, reason = False, None
+    else:
+        verdict = "partly"
+        reason = (f"the intervals overlap at {runs} runs: controller "
+                  f"[{e_c.low:.3g}, {e_c.high:.3g}], best fixed [{e_b.low:.3g}, "
+                  f"{e_b.high:.3g}] steps")
+    res.check("4.2-rough", verdict, "control_rough", reason=reason,
+              controller_mfpt={"value": e_c.value, "low": e_c.low, "high": e_c.high},
+              best_fixed_mfpt={"value": e_b.value, "low": e_b.low, "high": e_b.high},
+              best_fixed_set=name_b, sigma_rad=SIGMA, runs=runs, cap=cap,
+              fixed_sets={n: e.value for n, e in rows})
+
+
 def _run_control(ctx: Context) -> Result:
     from qcmotion.control.repertoire import default_repertoire
 
@@ -189,7 +238,8 @@ def _run_control(ctx: Context) -> Result:
     from qcmotion.core.system import InputError
 
     parts = ((_terrain, "4.2-terrain", ()), (_push, "4.2-push", (ctx.pick(0.02, 0.01),)),
-             (_speed, "4.2-speed", ()), (_start, "4.2-start", ()))
+             (_speed, "4.2-speed", ()), (_start, "4.2-start", ()),
+             (_rough, "4.2-rough", (ctx.pick(24, 200), ctx.pick(300, 1000), ctx.seed)))
     for part, cid, extra in parts:
         try:
             part(res, m, rep, *extra)
@@ -221,6 +271,14 @@ EXPERIMENTS = (
                        "achieved by changing the system's parameters.",
                        "A schedule of three goal speeds is tracked within 5 % from three "
                        "steps after each change."),
+                   "4.2-rough": (
+                       "The walking motion changes on different terrains while the balance "
+                       "is maintained and different perturbations will generate different "
+                       "reactions.",
+                       "On rough ground (per-step slopes N(0, 0.02) rad) the controller "
+                       "walks longer before falling than the best fixed set of the "
+                       "repertoire: its Monte-Carlo mean first-passage time (Byl & Tedrake "
+                       "2009) is larger, the 95 % intervals apart."),
                    "4.2-start": (
                        "Besides maintaining motion, CMS also needed a mechanism to shift "
                        "motion pattern.",
