@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from bench_engine import machine  # noqa: E402
+from bench_engine import machine, write_results  # noqa: E402
 
 from qcmotion.control.repertoire import default_repertoire  # noqa: E402
 from qcmotion.control.scenarios import GoalSchedule, default_setting, run_setting  # noqa: E402
@@ -129,8 +129,7 @@ def main() -> None:
     text = "\n".join(lines) + "\n"
     print(text)
     if args.write:
-        path = Path(__file__).with_name("RESULTS.md")
-        path.write_text(path.read_text() + "\n" + text)
+        write_results(text if text.endswith("\n") else text + "\n")
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ from qcmotion.core.simulate import Solver
 from qcmotion.models import get_model
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_engine import machine  # noqa: E402  (sibling modules, not a package)
+from bench_engine import machine, write_results  # noqa: E402  (sibling modules, not a package)
 from bench_walker import _best  # noqa: E402
 
 MODELS = ("mass-spring-cpg", "ball-cpg", "matsuoka", "walker", "walker-cpg")
@@ -85,8 +85,7 @@ def main() -> None:
     text = "\n".join(lines) + "\n"
     print(text)
     if args.write:
-        path = Path(__file__).with_name("RESULTS.md")
-        path.write_text(path.read_text() + "\n" + text)
+        write_results(text if text.endswith("\n") else text + "\n")
 
 
 if __name__ == "__main__":

@@ -41,7 +41,7 @@ from qcmotion.core.simulate import Solver
 from qcmotion.models import get_model
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_engine import machine  # noqa: E402  (sibling modules, not a package)
+from bench_engine import machine, write_results  # noqa: E402  (sibling modules, not a package)
 
 FULL = (("osc.gain_out", (0.2, 0.3, 0.4, 0.5)),
         ("osc.tonic", (1.0, 4 / 3, 5 / 3, 2.0)),
@@ -153,9 +153,7 @@ def main() -> None:
     text = "\n".join(lines)
     print(text)
     if args.write:
-        path = Path(__file__).resolve().parent / "RESULTS.md"
-        with open(path, "a") as fh:
-            fh.write("\n" + text + "\n")
+        write_results(text if text.endswith("\n") else text + "\n")
 
 
 if __name__ == "__main__":
