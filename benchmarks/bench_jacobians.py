@@ -85,7 +85,7 @@ def main() -> None:
     text = "\n".join(lines) + "\n"
     print(text)
     if args.write:
-        write_results(text if text.endswith("\n") else text + "\n")
+        write_results(text)
 
 
 if __name__ == "__main__":

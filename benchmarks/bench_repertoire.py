@@ -153,7 +153,7 @@ def main() -> None:
     text = "\n".join(lines)
     print(text)
     if args.write:
-        write_results(text if text.endswith("\n") else text + "\n")
+        write_results(text + "\n")
 
 
 if __name__ == "__main__":

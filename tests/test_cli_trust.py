@@ -198,8 +198,9 @@ def _interrupt(proc, after):
 
 
 def test_sigint_during_a_long_gait_exits_130_with_one_line():
-    proc = qcm_process("gait", "walker", "--steps", "10000", "--json")
-    code, err, waited = _interrupt(proc, after=6.0)
+    # about 8 s of work here (walker-cpg, the most steps allowed): interrupted mid-run
+    proc = qcm_process("gait", "walker-cpg", "--steps", "10000", "--json")
+    code, err, waited = _interrupt(proc, after=3.0)
     assert code == 130, err
     assert err.strip().splitlines() == ["qcm gait: interrupted"]
     assert waited < 10.0  # promptly

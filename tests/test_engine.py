@@ -168,3 +168,17 @@ def check(t, y, p):
                        params=(Param("k", 4.0, lo=0.0),), source=src, x0=(1.0, 0.0))
     ds = simulate(osc, t_end=2.0, dt=0.5, solver=Solver(rtol=1e-11, atol=1e-13))
     np.testing.assert_allclose(ds.x.values, np.cos(2.0 * ds.time.values), atol=1e-9)
+
+
+def test_kernels_are_looked_up_once_per_system_object():
+    """load_kernels remembers the module of each (frozen) system object; another object
+    with another source gets its own module."""
+    import dataclasses
+
+    from qcmotion.core.codegen import load_kernels
+
+    m = get_model("ball")
+    assert load_kernels(m) is load_kernels(m)
+    other = dataclasses.replace(m, name="ball-renamed")
+    assert load_kernels(other) is not load_kernels(m)
+    assert load_kernels(other).__name__.startswith("qcm_kernels_ball_renamed_")

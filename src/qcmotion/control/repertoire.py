@@ -31,6 +31,7 @@ from qcmotion.control.build import (
     temporary_partial,
 )
 from qcmotion.control.gaits import FEATURES, GaitAttractor
+from qcmotion.control.knn import nearest, vote
 from qcmotion.control.spec import RepertoireSpec
 from qcmotion.core.system import HybridSystem, InputError
 
@@ -84,8 +85,6 @@ class Repertoire:
         coordinates; a tie goes to the nearest sample's label). Every set labels the same
         samples, so the neighbours of the last ``z`` asked about are reused: asking all
         sets about one state costs one nearest-neighbour query."""
-        from qcmotion.control.knn import vote
-
         return vote(self._labels, i, self._neighbours(z))
 
     def _neighbours(self, z) -> np.ndarray:
@@ -95,8 +94,6 @@ class Repertoire:
         key = z.tobytes()
         if key == self._last_z:
             return self._last_idx
-        from qcmotion.control.knn import nearest
-
         idx = nearest(self._samples, self._scale, z, min(K_NEIGHBOURS, len(self._samples)))
         self._last_z, self._last_idx = key, idx
         return self._last_idx

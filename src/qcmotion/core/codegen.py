@@ -27,6 +27,7 @@ import os
 import re
 import sys
 import tempfile
+import weakref
 from pathlib import Path
 from types import ModuleType
 
@@ -70,6 +71,9 @@ def eval_jac(t, y, p):
 '''
 
 _loaded: dict[str, ModuleType] = {}
+#: id(system) -> (weak reference to it, its module): a system is frozen, so its source is
+#: fixed and the ~0.4 ms of building and hashing that source is paid once per object
+_by_object: dict[int, tuple[weakref.ref, ModuleType]] = {}
 
 
 def cache_dir() -> Path:
@@ -190,6 +194,17 @@ def load_kernels(system: HybridSystem) -> ModuleType:
         The module, with ``run``, ``batch_run``, ``eval_rhs``, ``eval_guard``,
         ``eval_reset``, ``eval_check`` (and ``eval_jac`` when the model has a Jacobian).
     """
+    hit = _by_object.get(id(system))
+    if hit is not None and hit[0]() is system:
+        return hit[1]
+    module = _load_source(system)
+    key = id(system)
+    _by_object[key] = (weakref.ref(system, lambda _, k=key: _by_object.pop(k, None)), module)
+    return module
+
+
+def _load_source(system: HybridSystem) -> ModuleType:
+    """The module of ``system``'s generated source (shared by systems of equal source)."""
     text = module_source(system)
     digest = hashlib.sha256((ENGINE_VERSION + text).encode()).hexdigest()[:20]
     if digest in _loaded:
